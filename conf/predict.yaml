@@ -16,5 +16,6 @@ stride_fraction: 0.5       # tile stride as a fraction of the tile size
 score_threshold: 0.3
 block_m: 240.0             # stitching block side (memory of one stitch)
 batch_size: 8
+trail_chunk_rows: 1000000  # trails.parquet is streamed in chunks of this many rows (memory)
 device: cpu
 progress: true

@@ -7,14 +7,16 @@ datasets under the split give one map folder each, ``out/<dataset name>``.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+import tempfile
 from pathlib import Path
 from typing import Any
 
-from trailtr_pl.data.dataset import RasterSettings, prepare_trails
+from trailtr_pl.data.dataset import RasterSettings
 from trailtr_pl.mapping.lane_graph import GraphSettings
-from trailtr_pl.mapping.pipeline import MapSettings, build_map, merge_regions, plan_hashes
+from trailtr_pl.mapping.pipeline import MapSettings, build_map, merge_regions
 from trailtr_pl.mapping.stitch import StitchSettings
 from trailtr_pl.mapping.tiling import MapTiling
 
@@ -62,9 +64,10 @@ def parse_region(text: str | None) -> tuple[int, int]:
 
 def run(cfg: Any) -> list[dict[str, Any]]:
     """Everything ``python -m trailtr_pl.predict`` does, for a composed config; returns the summaries."""
-    from trailtr_pl.format import read_dataset
-    from trailtr_pl.mapping.inference import TilePredictor
+    from trailtr_pl.format import META_FILE, TRAILS_FILE, read_meta
+    from trailtr_pl.mapping.inference import BlockedTilePredictor
     from trailtr_pl.mapping.render import render_map
+    from trailtr_pl.mapping.trail_blocks import bucket_segments
     from trailtr_pl.prepare import prepare_from_config
 
     net, data, model_id = load_model(cfg)
@@ -77,22 +80,28 @@ def run(cfg: Any) -> list[dict[str, Any]]:
     folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
     summaries = []
     for folder in folders:
-        dataset = read_dataset(folder)
-        dataset.lanes = None  # inference uses the trails alone
-        prepared = prepare_trails(dataset, min_speed_mps=float(data.get("min_speed_mps", 1.0)))
-        out = Path(cfg.out) if len(folders) == 1 else Path(cfg.out) / dataset.meta.name
+        meta = read_meta(Path(folder) / META_FILE)  # inference reads the trails alone, never lanes.geojson
+        out = Path(cfg.out) if len(folders) == 1 else Path(cfg.out) / meta.name
         update = None
         previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
         if previous:
-            update = Path(previous) if len(folders) == 1 else Path(previous) / dataset.meta.name
-        predictor = TilePredictor(net=net, segments=prepared.segments, index=prepared.index,
-                                  raster=raster_settings(data), device=cfg.device)
-        trail_xy = prepared.segments.start
-        summary = build_map(hashes=plan_hashes(prepared.segments, prepared.index, settings.tiling),
-                            predictor=predictor, settings=settings, out_dir=out, model_id=model_id,
-                            previous=update, region=parse_region(cfg.region), progress=bool(cfg.progress),
-                            render=lambda lanes, path, xy=trail_xy: render_map(lanes, xy, path))
-        print(f"[predict] {dataset.meta.name}: {json.dumps(summary)} -> {out}")
+            update = Path(previous) if len(folders) == 1 else Path(previous) / meta.name
+        out.parent.mkdir(parents=True, exist_ok=True)
+        # The bucketed segments can be as large as the trails; keep them on the output's disk.
+        with tempfile.TemporaryDirectory(prefix=f".{out.name}.segments-", dir=out.parent) as scratch:
+            blocks = bucket_segments(Path(folder) / TRAILS_FILE, scratch, block_m=settings.tiling.block_m,
+                                     min_speed_mps=float(data.get("min_speed_mps", 1.0)),
+                                     rows_per_chunk=int(cfg.trail_chunk_rows), progress=bool(cfg.progress))
+            predictor = BlockedTilePredictor(net=net, blocks=blocks, tiling=settings.tiling,
+                                             raster=raster_settings(data), device=cfg.device)
+            density = functools.partial(render_map, weights=blocks.density.points()[1],
+                                        cell_m=blocks.density.cell_m)
+            centres = blocks.density.points()[0]
+            summary = build_map(hashes=blocks.tile_hashes(settings.tiling), predictor=predictor, settings=settings,
+                                out_dir=out, model_id=model_id, previous=update, region=parse_region(cfg.region),
+                                progress=bool(cfg.progress),
+                                render=lambda lanes, path, draw=density, xy=centres: draw(lanes, xy, path))
+        print(f"[predict] {meta.name}: {json.dumps(summary)} -> {out}")
         summaries.append(summary)
     return summaries
 

@@ -27,12 +27,20 @@ from .schema import (
     TRAILS_FILE,
     TrailFormatError,
 )
-from .trails import coerce_trails, make_trails, read_trails, sort_trails, validate_trails
+from .trails import (
+    TrailsWriter,
+    coerce_trails,
+    iter_trails,
+    make_trails,
+    read_trails,
+    sort_trails,
+    validate_trails,
+)
 
 __all__ = [
     "CATEGORIES", "FORMAT_VERSION", "LANE_KINDS", "LANES_FILE", "META_FILE", "TRAIL_COLUMNS", "TRAIL_DTYPES",
-    "TRAIL_KINDS", "TRAILS_FILE", "DatasetMeta", "Lane", "TrailDataset", "TrailFormatError",
-    "check_successor_gaps", "coerce_trails", "derive_motion", "find_datasets", "make_trails", "read_dataset",
+    "TRAIL_KINDS", "TRAILS_FILE", "DatasetMeta", "TrailsWriter", "Lane", "TrailDataset", "TrailFormatError",
+    "check_successor_gaps", "coerce_trails", "derive_motion", "find_datasets", "iter_trails", "make_trails", "read_dataset",
     "read_lanes", "read_meta", "read_trails", "sort_trails", "validate_lanes", "validate_meta",
     "validate_trails", "wrap_angle", "write_dataset",
 ]

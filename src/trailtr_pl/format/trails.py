@@ -9,7 +9,7 @@ they are errors.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -117,10 +117,13 @@ def _coerce_string(series: pd.Series, column: str, source: str) -> pd.Series:
     return series.astype("str")
 
 
-def validate_trails(trails: pd.DataFrame, source: str) -> None:
+def validate_trails(trails: pd.DataFrame, source: str, *, row_offset: int = 0,
+                    after: tuple[str, float] | None = None) -> None:
     """Raise TrailFormatError for the first row breaking the format's value rules.
 
-    ``trails`` must already have canonical columns and dtypes (see ``coerce_trails``).
+    ``trails`` must already have canonical columns and dtypes (see ``coerce_trails``). For one chunk of
+    a longer table, ``row_offset`` is the file row of its first row (error messages name file rows) and
+    ``after`` the (trail_id, t) of the row before it, so ordering is checked across chunks too.
     """
     if len(trails) == 0:
         raise TrailFormatError(f"{source}: the trails table has no rows")
@@ -130,7 +133,7 @@ def validate_trails(trails: pd.DataFrame, source: str) -> None:
         if row is not None:
             value = trails[column].iloc[row]
             value = value.item() if isinstance(value, np.generic) else value
-            raise TrailFormatError(f"{source}: column {column!r}: row {row} (trail_id "
+            raise TrailFormatError(f"{source}: column {column!r}: row {row + row_offset} (trail_id "
                                    f"{trails['trail_id'].iloc[row]!r}): {problem} (value {value!r})")
 
     ids = trails["trail_id"].to_numpy(dtype=object)
@@ -146,10 +149,12 @@ def validate_trails(trails: pd.DataFrame, source: str) -> None:
     check("speed", np.isinf(speed) | (speed < 0), "must be finite and >= 0 m/s, or NaN")
     check("width", ~np.isfinite(width) | (width <= 0), "must be finite and > 0 metres")
     check("length", np.isinf(length) | (length <= 0), "must be finite and > 0 metres, or NaN")
-    check("trail_id", np.r_[False, ids[1:] < ids[:-1]], "rows must be sorted by trail_id")
+    previous_id = np.r_[[after[0]] if after else [ids[0]], ids[:-1]]
+    check("trail_id", ids < previous_id, "rows must be sorted by trail_id")
     t = values["t"]
-    same_trail = np.r_[False, ids[1:] == ids[:-1]]
-    check("t", same_trail & np.r_[False, t[1:] <= t[:-1]], "t must be strictly increasing within a trail")
+    previous_t = np.r_[[after[1]] if after else [-np.inf], t[:-1]]
+    same_trail = (ids == previous_id) & np.r_[after is not None, np.ones(len(ids) - 1, dtype=bool)]
+    check("t", same_trail & (t <= previous_t), "t must be strictly increasing within a trail")
 
 
 def read_trails(path: str | Path) -> pd.DataFrame:
@@ -166,11 +171,95 @@ def read_trails(path: str | Path) -> pd.DataFrame:
     return trails
 
 
-def write_trails(trails: pd.DataFrame, path: Path) -> None:
-    """Write a canonical, validated frame to ``path`` with the fixed schema and options."""
+def iter_trails(path: str | Path, *, rows_per_chunk: int = 1_000_000) -> Iterator[pd.DataFrame]:
+    """Read a trails.parquet file as canonical, validated frames of whole trails, in file order.
+
+    Memory holds one chunk of about ``rows_per_chunk`` rows (plus the one trail that crosses a chunk
+    border, carried into the next chunk), whatever the file size. Every chunk is checked like
+    ``read_trails`` checks the whole table, with errors naming file rows.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise TrailFormatError(f"{path}: file is missing")
+    try:
+        batches = pq.ParquetFile(path).iter_batches(batch_size=max(1, int(rows_per_chunk)))
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise TrailFormatError(f"{path}: not a readable parquet file ({err})") from err
+    carry: pd.DataFrame | None = None
+    row_offset, after, rows = 0, None, 0
+    try:
+        for batch in batches:
+            frame = coerce_trails(batch.to_pandas(), str(path))
+            rows += len(frame)
+            if carry is not None and len(carry):
+                frame = pd.concat([carry, frame], ignore_index=True)
+            validate_trails(frame, str(path), row_offset=row_offset, after=after)
+            # Rows are sorted, so the last trail's rows are the frame's tail; hold them back until the
+            # next chunk shows whether the trail continues.
+            ids = frame["trail_id"].to_numpy(dtype=object)
+            cut = len(ids) - int(np.argmax(ids[::-1] != ids[-1])) if (ids != ids[-1]).any() else 0
+            carry = frame.iloc[cut:].reset_index(drop=True)
+            if cut:
+                complete = frame.iloc[:cut].reset_index(drop=True)
+                after = (str(ids[cut - 1]), float(complete["t"].iloc[-1]))
+                row_offset += cut
+                yield complete
+    except (pa.ArrowException, OSError) as err:
+        raise TrailFormatError(f"{path}: not a readable parquet file ({err})") from err
+    if rows == 0:
+        raise TrailFormatError(f"{path}: the trails table has no rows")
+    if carry is not None and len(carry):
+        yield carry
+
+
+class TrailsWriter:
+    """Write trails.parquet chunk by chunk (one recording at a time), in the fixed schema.
+
+    Each appended frame is coerced, sorted and validated, and must continue the file's order: its
+    first trail id may not sort before the last one written (converters give every recording's trail
+    ids a recording prefix and append recordings in sorted order). ``close`` refuses an empty table.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.rows = 0
+        self._after: tuple[str, float] | None = None
+        self._writer = pq.ParquetWriter(self.path, PARQUET_SCHEMA, **{k: v for k, v in _PARQUET_OPTIONS.items()
+                                                                      if k != "row_group_size"})
+
+    def append(self, trails: pd.DataFrame, source: str) -> None:
+        canonical = sort_trails(coerce_trails(trails, source))
+        if len(canonical) == 0:
+            return
+        validate_trails(canonical, source, row_offset=self.rows, after=self._after)
+        self._writer.write_table(_to_table(canonical), row_group_size=_PARQUET_OPTIONS["row_group_size"])
+        self.rows += len(canonical)
+        self._after = (str(canonical["trail_id"].iloc[-1]), float(canonical["t"].iloc[-1]))
+
+    def close(self) -> None:
+        self._writer.close()
+        if self.rows == 0:
+            raise TrailFormatError(f"{self.path}: the trails table has no rows")
+
+    def __enter__(self) -> TrailsWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if exc[0] is None:
+            self.close()
+        else:
+            self._writer.close()
+
+
+def _to_table(trails: pd.DataFrame) -> pa.Table:
     arrays = [pa.array(trails[c].to_numpy(dtype=object if TRAIL_DTYPES[c] == "str" else TRAIL_DTYPES[c]),
                        type=PARQUET_SCHEMA.field(c).type) for c in TRAIL_COLUMNS]
-    pq.write_table(pa.Table.from_arrays(arrays, schema=PARQUET_SCHEMA), path, **_PARQUET_OPTIONS)
+    return pa.Table.from_arrays(arrays, schema=PARQUET_SCHEMA)
+
+
+def write_trails(trails: pd.DataFrame, path: Path) -> None:
+    """Write a canonical, validated frame to ``path`` with the fixed schema and options."""
+    pq.write_table(_to_table(trails), path, **_PARQUET_OPTIONS)
 
 
 def _first_row(bad: np.ndarray) -> int | None:

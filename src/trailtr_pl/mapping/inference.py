@@ -18,6 +18,8 @@ from trailtr_pl.data.raster import Segments, rasterise_with_mask
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.lit_module import predictions_in_metres
 from trailtr_pl.mapping.store import TilePrediction
+from trailtr_pl.mapping.tiling import MapTiling
+from trailtr_pl.mapping.trail_blocks import TrailBlocks
 
 
 class TilePredictor:
@@ -53,3 +55,29 @@ class TilePredictor:
             lines = tile.tile_to_world(pred["lines"].detach().double().cpu().numpy())
             out.append((lines, pred["scores"].detach().double().cpu().numpy()))
         return out
+
+
+class BlockedTilePredictor:
+    """``TilePredictor`` over an area bucketed on disk: each tile sees its home block's neighbourhood.
+
+    Only the neighbourhoods of recently asked blocks are in memory (``TrailBlocks`` caches a few), so
+    the area can be as large as the disk holds.
+    """
+
+    def __init__(self, *, net: nn.Module, blocks: TrailBlocks, tiling: MapTiling, raster: RasterSettings,
+                 device: torch.device | str = "cpu") -> None:
+        self.net, self.blocks, self.tiling, self.raster, self.device = net, blocks, tiling, raster, device
+        self.radius = blocks.radius(tiling)
+
+    def __call__(self, tiles: Sequence[Tile]) -> list[TilePrediction]:
+        out: list[TilePrediction | None] = [None] * len(tiles)
+        groups: dict[tuple[int, int], list[int]] = {}
+        for position, tile in enumerate(tiles):
+            groups.setdefault(self.tiling.block_of(tile), []).append(position)
+        for block, positions in groups.items():
+            segments, index = self.blocks.neighbourhood(block, self.radius)
+            predictor = TilePredictor(net=self.net, segments=segments, index=index, raster=self.raster,
+                                      device=self.device)
+            for position, prediction in zip(positions, predictor([tiles[p] for p in positions]), strict=True):
+                out[position] = prediction
+        return out  # type: ignore[return-value]

@@ -1,11 +1,14 @@
 """Trails of one area -> map folder (see ``store``): inference, block stitching, lane graph, updates, merge.
 
-Streaming: three passes, each holding a bounded amount of data. (1) Inference, block by block in row
+Streaming: the trails themselves never sit in memory whole: ``predict`` first buckets the area's
+segments by block on disk (``trail_blocks``) and each tile reads its block's neighbourhood. Then three
+passes, each holding a bounded amount of data. (1) Inference, block by block in row
 order: the block's tiles are predicted (or reused) and written to ``predictions/<block>.npz``. (2)
 Stitching, block by block: the predictions of the block's 3 x 3 neighbourhood are read back (a cache
 keeps only the last two block rows), stitched, clipped to the block and written to ``pieces/``. (3) The
 lane graph over all pieces needs only their endpoints to link them. Memory therefore grows with a block
-row of predictions plus the output lanes, not with the area's predictions.
+row of predictions plus the output lanes and one hash per tile, not with the area's trails or
+predictions.
 
 Updates (``previous``): tiles whose content hash (trail segments reaching the tile) matches the previous
 map reuse its stored predictions; the others are inferred. Only blocks that one of the changed tiles

@@ -1,0 +1,169 @@
+"""An area's moving trail segments, bucketed by map block on disk, so no step holds the whole area.
+
+``bucket_segments`` streams trails.parquet once (``iter_trails``: chunks of whole trails), turns each
+chunk into moving segments exactly as ``prepare_trails`` does for a whole table, and appends every
+segment to the part file of the block holding its start point. A segment keeps its position in the
+table (``order``), so a neighbourhood read back from several blocks comes out in table order: the
+rasteriser then sums the same segments in the same order as with the whole table in memory, and the
+map is bit for bit the same.
+
+``TrailBlocks.neighbourhood(block)`` returns the segments that can reach any tile whose centre lies in
+``block``: those starting within ``radius`` blocks of it, where the radius covers half a tile, the
+longest segment, the widest footprint and the content-hash pad. A small cache keeps the neighbourhoods
+of the current block row, as blocks are visited row by row.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from trailtr_pl.data.dataset import SegmentIndex
+from trailtr_pl.data.raster import Segments, segments_from_trails
+from trailtr_pl.format import derive_motion, iter_trails
+from trailtr_pl.mapping.tiling import Block, MapTiling, lattice_keys, tile_content_hash
+
+_FIELDS = ("start", "end", "yaw", "speed", "width", "order")
+HASH_PAD_M = 3.0  # tile_content_hash's default pad: segments that close to a tile change its hash
+
+
+@dataclass
+class TrailDensity:
+    """Histogram of segment start points on a fixed grid (for the map PNG), accumulated chunk by chunk."""
+
+    cell_m: float = 5.0
+    counts: dict[tuple[int, int], int] = field(default_factory=dict)
+
+    def add(self, xy: np.ndarray) -> None:
+        cells, hits = np.unique(np.floor(xy / self.cell_m).astype(np.int64), axis=0, return_counts=True)
+        for (i, j), n in zip(cells.tolist(), hits.tolist(), strict=True):
+            self.counts[(i, j)] = self.counts.get((i, j), 0) + n
+
+    def points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(K, 2) cell centres and (K,) counts, to draw as a weighted histogram."""
+        if not self.counts:
+            return np.zeros((0, 2)), np.zeros(0)
+        cells = np.array(list(self.counts), dtype=np.float64)
+        return (cells + 0.5) * self.cell_m, np.array(list(self.counts.values()), dtype=np.float64)
+
+
+@dataclass
+class TrailBlocks:
+    """Segment part files per block under ``folder`` (see the module docstring)."""
+
+    folder: Path
+    block_m: float
+    parts: dict[Block, list[Path]]
+    max_length_m: float
+    max_width_m: float
+    segments: int
+    density: TrailDensity
+    cache_size: int = 8
+    _cache: OrderedDict = field(default_factory=OrderedDict, repr=False)
+
+    def radius(self, tiling: MapTiling) -> int:
+        """Blocks around a tile's home block that can hold the start of a segment reaching the tile."""
+        reach = max(tiling.width_m, tiling.height_m) / 2 + self.max_length_m + self.max_width_m / 2 + HASH_PAD_M + 1.0
+        return max(1, math.ceil(reach / self.block_m))
+
+    def neighbourhood(self, block: Block, radius: int) -> tuple[Segments, SegmentIndex]:
+        """Segments starting within ``radius`` blocks of ``block``, in table order, and their index."""
+        key = (block, radius)
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        bx, by = block
+        arrays: dict[str, list[np.ndarray]] = {name: [] for name in _FIELDS}
+        for ny in range(by - radius, by + radius + 1):
+            for nx in range(bx - radius, bx + radius + 1):
+                for part in self.parts.get((nx, ny), []):
+                    with np.load(part) as stored:
+                        for name in _FIELDS:
+                            arrays[name].append(stored[name])
+        joined = {name: (np.concatenate(v) if v else np.zeros((0, 2) if name in ("start", "end") else 0))
+                  for name, v in arrays.items()}
+        order = np.argsort(joined["order"], kind="stable")
+        segments = Segments(joined["start"][order].reshape(-1, 2), joined["end"][order].reshape(-1, 2),
+                            joined["yaw"][order], joined["speed"][order], joined["width"][order],
+                            joined["order"][order].astype(np.int64))
+        value = (segments, SegmentIndex(segments))
+        self._cache[key] = value
+        if len(self._cache) > self.cache_size:
+            self._cache.popitem(last=False)
+        return value
+
+    def home_blocks(self, tiling: MapTiling) -> list[Block]:
+        """Blocks (row-major) that may hold the centre of a tile with trails: those near a part file."""
+        if tiling.block_m != self.block_m:
+            raise ValueError(f"segments were bucketed in {self.block_m} m blocks, the tiling uses {tiling.block_m} m")
+        r = self.radius(tiling)
+        near = {(bx + dx, by + dy) for bx, by in self.parts for dx in range(-r, r + 1) for dy in range(-r, r + 1)}
+        return sorted(near, key=lambda b: (b[1], b[0]))
+
+    def tile_hashes(self, tiling: MapTiling) -> dict[str, str]:
+        """Content hash of every lattice tile holding a moving segment end, block by block.
+
+        Equal to ``pipeline.plan_hashes`` over the whole area: a tile's key comes from its home block's
+        neighbourhood, which holds every segment that can end inside or reach the tile.
+        """
+        r = self.radius(tiling)
+        hashes: dict[str, str] = {}
+        for block in self.home_blocks(tiling):
+            segments, index = self.neighbourhood(block, r)
+            if len(segments) == 0:
+                continue
+            for key in lattice_keys(np.vstack([segments.start, segments.end]), tiling):
+                tile = tiling.tile(key)
+                if tiling.block_of(tile) == block:
+                    hashes[key] = tile_content_hash(segments.take(index.query(tile)), tile)
+        return dict(sorted(hashes.items(), key=lambda kv: tuple(int(v) for v in kv[0].split("_"))[::-1]))
+
+
+def bucket_segments(trails_path: str | Path, folder: str | Path, *, block_m: float, min_speed_mps: float = 1.0,
+                    max_segment_m: float = 50.0, rows_per_chunk: int = 1_000_000,
+                    progress: bool = True) -> TrailBlocks:
+    """Stream ``trails_path`` into per-block segment parts under ``folder`` (created; caller removes it).
+
+    Segments are those of ``prepare_trails``: motion derived per trail, slower than ``min_speed_mps``
+    or longer than ``max_segment_m`` dropped.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    parts: dict[Block, list[Path]] = {}
+    density = TrailDensity()
+    order_offset, rows, max_length, max_width = 0, 0, 0.0, 0.0
+    for chunk_number, chunk in enumerate(iter_trails(trails_path, rows_per_chunk=rows_per_chunk)):
+        rows += len(chunk)
+        segments, _ = segments_from_trails(derive_motion(chunk), min_speed_mps=min_speed_mps,
+                                           max_length_m=max_segment_m)
+        order = order_offset + np.arange(len(segments), dtype=np.int64)
+        order_offset += len(segments)
+        if progress:
+            print(f"[map] bucketing trails: {rows} rows, {order_offset} moving segments", end="\r",
+                  file=sys.stderr, flush=True)
+        if len(segments) == 0:
+            continue
+        max_length = max(max_length, float(np.hypot(*(segments.end - segments.start).T).max()))
+        max_width = max(max_width, float(segments.width.max()))
+        density.add(segments.start)
+        cells = np.floor(segments.start / block_m).astype(np.int64)
+        blocks, inverse = np.unique(cells, axis=0, return_inverse=True)
+        for b, (bx, by) in enumerate(blocks.tolist()):
+            pick = np.flatnonzero(inverse.reshape(-1) == b)
+            path = folder / f"{bx}_{by}" / f"{chunk_number:06d}.npz"
+            path.parent.mkdir(exist_ok=True)
+            np.savez(path, start=segments.start[pick], end=segments.end[pick], yaw=segments.yaw[pick],
+                     speed=segments.speed[pick], width=segments.width[pick], order=order[pick])
+            parts.setdefault((bx, by), []).append(path)
+    if progress:
+        print(f"[map] bucketing trails: {rows} rows, {order_offset} moving segments in {len(parts)} blocks",
+              file=sys.stderr, flush=True)
+    if order_offset == 0:
+        raise ValueError(f"{trails_path}: no moving trail segments (speed >= {min_speed_mps} m/s)")
+    return TrailBlocks(folder=folder, block_m=float(block_m), parts=parts, max_length_m=max_length,
+                       max_width_m=max_width, segments=order_offset, density=density)
