@@ -46,13 +46,14 @@ def _token(name: str) -> bytes:
     return name.encode().ljust(8, b"_")
 
 
-def write_db(path: Path, *, location: str = "boston", map_version: str = "us-ma-boston", drop: str = "") -> Path:
-    """The log database; ``drop`` names a table to leave out (for error tests)."""
+def write_db(path: Path, *, location: str = "boston", map_version: str = "us-ma-boston", drop: str = "",
+             log: str = LOG) -> Path:
+    """The log database ``log``; ``drop`` names a table to leave out (for error tests)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     db = sqlite3.connect(path)
     db.executescript(SCHEMA)
     db.execute("INSERT INTO log VALUES (?,?,?,?,?,?,?)",
-               (_token("log"), "veh-35", "2021-05-12", 1_620_857_000_000_000, LOG, location, map_version))
+               (_token("log"), "veh-35", "2021-05-12", 1_620_857_000_000_000, log, location, map_version))
     db.execute("INSERT INTO scene VALUES (?,?,?,?,?)", (_token("scene"), _token("log"), "scene-a", None, ""))
     db.executemany("INSERT INTO category VALUES (?,?,?)",
                    [(_token("cveh"), "vehicle", ""), (_token("cped"), "pedestrian", "")])

@@ -64,3 +64,20 @@ def test_missing_root_log_and_map(tmp_path):
     (root / "maps" / "us-ma-boston" / "9.12.1817" / "map.gpkg").unlink()
     with pytest.raises(RawDataError, match="us-ma-boston"):
         NuPlanSource(root=str(root)).build(tmp_path / "out")
+
+
+def test_logs_stream_into_one_sorted_location_dataset(tmp_path):
+    from fixtures_nuplan import write_db
+
+    root = write_nuplan(tmp_path / "nuplan")
+    logs = [LOG, "2021.05.12.22.00.38_veh-35_01520_01600", "2021.05.11.10.00.00_veh-30_00005_00100"]
+    for name in logs[1:]:
+        write_db(root / "nuplan-v1.1" / "splits" / "trainval" / f"{name}.db", log=name)
+    NuPlanSource(root=str(root), lane_margin_m=100.0, workers=2).build(tmp_path / "out")
+    (path,) = find_datasets(tmp_path / "out")
+    data = read_dataset(path, require_lanes=True)
+    assert sorted(data.trails["recording"].unique()) == sorted(logs)
+    assert data.trails["trail_id"].nunique() == 6  # ego + one car per log (pedestrians dropped)
+    assert data.meta.description.startswith("nuPlan us-ma-boston: 3 logs")
+    assert not any(p.name.startswith(".nuplan-") for p in (tmp_path / "out").iterdir())  # scratch removed
+    assert {lane.id for lane in data.lanes} >= {"lane_10", "connector_1"}

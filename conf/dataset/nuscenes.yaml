@@ -10,7 +10,6 @@ splits:
     scenes: train
     keyframes_only: false
     lane_margin_m: 30.0
-    workers: 1
   val:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -18,4 +17,3 @@ splits:
     scenes: val
     keyframes_only: false
     lane_margin_m: 30.0
-    workers: 1

@@ -12,7 +12,6 @@ splits:
     missing_scenes: ${...missing_scenes_policy}
     keyframes_only: false
     lane_margin_m: 30.0
-    workers: 1
   val:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -21,7 +20,6 @@ splits:
     missing_scenes: ${...missing_scenes_policy}
     keyframes_only: false
     lane_margin_m: 30.0
-    workers: 1
   test:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -30,4 +28,3 @@ splits:
     missing_scenes: ${...missing_scenes_policy}
     keyframes_only: false
     lane_margin_m: 30.0
-    workers: 1

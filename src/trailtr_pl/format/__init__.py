@@ -11,7 +11,7 @@ with defaults (yaw/speed/length NaN, kind "object", category/recording ""); ``va
 
 from __future__ import annotations
 
-from .dataset import TrailDataset, find_datasets, read_dataset, write_dataset
+from .dataset import TrailDataset, find_datasets, read_dataset, write_dataset, write_dataset_chunks
 from .lanes import Lane, check_successor_gaps, read_lanes, validate_lanes
 from .meta import DatasetMeta, read_meta, validate_meta
 from .motion import derive_motion, wrap_angle
@@ -42,5 +42,5 @@ __all__ = [
     "TRAIL_KINDS", "TRAILS_FILE", "DatasetMeta", "TrailsWriter", "Lane", "TrailDataset", "TrailFormatError",
     "check_successor_gaps", "coerce_trails", "derive_motion", "find_datasets", "iter_trails", "make_trails", "read_dataset",
     "read_lanes", "read_meta", "read_trails", "sort_trails", "validate_lanes", "validate_meta",
-    "validate_trails", "wrap_angle", "write_dataset",
+    "validate_trails", "wrap_angle", "write_dataset", "write_dataset_chunks",
 ]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,7 +15,7 @@ from .lanes import Lane, encode_lanes, read_lanes, validate_lanes
 from .meta import DatasetMeta, encode_meta, read_meta, validate_meta
 from .motion import derive_motion
 from .schema import LANES_FILE, META_FILE, TRAILS_FILE, TrailFormatError
-from .trails import coerce_trails, read_trails, sort_trails, validate_trails, write_trails
+from .trails import TrailsWriter, coerce_trails, read_trails, sort_trails, validate_trails, write_trails
 
 
 @dataclass
@@ -52,6 +52,32 @@ def write_dataset(path: str | Path, meta: DatasetMeta, trails: pd.DataFrame,
         if lanes is not None:
             _write_bytes(staging / LANES_FILE, encode_lanes(lanes))
         # meta.json last: its presence is what makes a folder count as a dataset.
+        _write_bytes(staging / META_FILE, encode_meta(meta))
+        _fsync(staging / TRAILS_FILE)
+    return path
+
+
+def write_dataset_chunks(path: str | Path, meta: DatasetMeta, trail_chunks: Iterable[pd.DataFrame],
+                         lanes: Sequence[Lane] | None = None) -> Path:
+    """``write_dataset`` for a trails table that does not fit in memory: chunks appended in order.
+
+    The chunks must follow the table's (trail_id, t) order (``TrailsWriter`` checks, and each chunk is
+    validated before it is written); only one chunk is in memory at a time. Atomic like
+    ``write_dataset``: on any error the previous folder stays as it was.
+    """
+    path = Path(path)
+    validate_meta(meta, str(path / META_FILE))
+    if lanes is not None:
+        lanes = list(lanes)
+        validate_lanes(lanes, str(path / LANES_FILE))
+    if path.exists() and not (path / META_FILE).is_file() and (not path.is_dir() or any(path.iterdir())):
+        raise FileExistsError(f"{path}: exists and is not a trail dataset folder; refusing to replace it")
+    with atomic_directory(path, replace=True) as staging:
+        with TrailsWriter(staging / TRAILS_FILE) as writer:
+            for chunk in trail_chunks:
+                writer.append(chunk, source=str(path / TRAILS_FILE))
+        if lanes is not None:
+            _write_bytes(staging / LANES_FILE, encode_lanes(lanes))
         _write_bytes(staging / META_FILE, encode_meta(meta))
         _fsync(staging / TRAILS_FILE)
     return path

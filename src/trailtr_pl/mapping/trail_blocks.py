@@ -26,7 +26,7 @@ import numpy as np
 from trailtr_pl.data.dataset import SegmentIndex
 from trailtr_pl.data.raster import Segments, segments_from_trails
 from trailtr_pl.format import derive_motion, iter_trails
-from trailtr_pl.mapping.tiling import Block, MapTiling, lattice_keys, tile_content_hash
+from trailtr_pl.mapping.tiling import Block, MapTiling, lattice_keys, tile_content_hash, tiles_by_block
 
 _FIELDS = ("start", "end", "yaw", "speed", "width", "order")
 HASH_PAD_M = 3.0  # tile_content_hash's default pad: segments that close to a tile change its hash
@@ -97,30 +97,26 @@ class TrailBlocks:
             self._cache.popitem(last=False)
         return value
 
-    def home_blocks(self, tiling: MapTiling) -> list[Block]:
-        """Blocks (row-major) that may hold the centre of a tile with trails: those near a part file."""
-        if tiling.block_m != self.block_m:
-            raise ValueError(f"segments were bucketed in {self.block_m} m blocks, the tiling uses {tiling.block_m} m")
-        r = self.radius(tiling)
-        near = {(bx + dx, by + dy) for bx, by in self.parts for dx in range(-r, r + 1) for dy in range(-r, r + 1)}
-        return sorted(near, key=lambda b: (b[1], b[0]))
-
     def tile_hashes(self, tiling: MapTiling) -> dict[str, str]:
         """Content hash of every lattice tile holding a moving segment end, block by block.
 
-        Equal to ``pipeline.plan_hashes`` over the whole area: a tile's key comes from its home block's
-        neighbourhood, which holds every segment that can end inside or reach the tile.
+        Equal to ``pipeline.plan_hashes`` over the whole area. The keys come from each block's own
+        segments (every point is looked at once); each tile is then hashed from its home block's
+        neighbourhood, which holds every segment that can reach it.
         """
-        r = self.radius(tiling)
+        if tiling.block_m != self.block_m:
+            raise ValueError(f"segments were bucketed in {self.block_m} m blocks, the tiling uses {tiling.block_m} m")
+        keys: set[str] = set()
+        for block in self.parts:
+            segments, _ = self.neighbourhood(block, 0)
+            keys.update(lattice_keys(np.vstack([segments.start, segments.end]), tiling))
+        radius = self.radius(tiling)
         hashes: dict[str, str] = {}
-        for block in self.home_blocks(tiling):
-            segments, index = self.neighbourhood(block, r)
-            if len(segments) == 0:
-                continue
-            for key in lattice_keys(np.vstack([segments.start, segments.end]), tiling):
+        for block, block_keys in tiles_by_block(keys, tiling).items():
+            segments, index = self.neighbourhood(block, radius)
+            for key in block_keys:
                 tile = tiling.tile(key)
-                if tiling.block_of(tile) == block:
-                    hashes[key] = tile_content_hash(segments.take(index.query(tile)), tile)
+                hashes[key] = tile_content_hash(segments.take(index.query(tile)), tile)
         return dict(sorted(hashes.items(), key=lambda kv: tuple(int(v) for v in kv[0].split("_"))[::-1]))
 
 

@@ -15,7 +15,12 @@ def lanes_near(lanes: list[Lane], trails: pd.DataFrame, *, margin_m: float) -> l
     Cropping keeps geographically disjoint splits disjoint in their maps too, and keeps lanes.geojson
     small (a whole city has tens of thousands of lanes).
     """
-    tree = cKDTree(trails[["x", "y"]].to_numpy())
+    return lanes_near_points(lanes, trails[["x", "y"]].to_numpy(), margin_m=margin_m)
+
+
+def lanes_near_points(lanes: list[Lane], xy: np.ndarray, *, margin_m: float) -> list[Lane]:
+    """``lanes_near`` for (P, 2) trail points (e.g. the occupied cells of a streamed conversion)."""
+    tree = cKDTree(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
     kept = [lane for lane in lanes if np.isfinite(tree.query(lane.points, distance_upper_bound=margin_m)[0]).any()]
     ids = {lane.id for lane in kept}
     return [Lane(id=lane.id, kind=lane.kind, points=lane.points, width=lane.width,

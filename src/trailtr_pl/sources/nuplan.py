@@ -3,24 +3,22 @@
 Layout: ``<root>/**/<log>.db`` and ``<root>/maps/<location>/<version>/map.gpkg``. A log's location is
 its ``log.map_version`` when that names a map folder, else its ``log.location`` (short names such as
 ``las_vegas`` are mapped to the map folder names). Lanes are cropped to ``lane_margin_m`` around the
-split's trails. Coordinates are the map's UTM frame minus ``origin`` (the rounded mean trail position).
+split's trails. Logs are converted one at a time (``workers`` in parallel) and streamed into their
+location's dataset (``StreamedLocation``), so memory does not grow with the number of logs. Coordinates are the map's UTM frame minus ``origin`` (the rounded mean trail position).
 The original train/val split is a list of log names (or a text file with one per line) per split.
 """
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
-
-from trailtr_pl.format import DatasetMeta, write_dataset
+from trailtr_pl.format import DatasetMeta
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, require_dir
-from trailtr_pl.sources.lane_crop import lanes_near
 from trailtr_pl.sources.nuplan_db import read_log_info, read_nuplan_log
 from trailtr_pl.sources.nuplan_map import read_nuplan_lanes
-from trailtr_pl.sources.parallel import map_recordings
-from trailtr_pl.sources.trail_table import concat_trails
+from trailtr_pl.sources.parallel import iter_recordings
+from trailtr_pl.sources.streamed_location import StreamedLocation
 
 SOURCE_NAME = "trailtr_pl.sources.nuplan/1"
 NUPLAN_LOCATIONS = {
@@ -54,23 +52,12 @@ def map_file(root: Path, location: str) -> Path:
     return versions[-1]
 
 
-def read_log(path: Path) -> tuple[str, pd.DataFrame]:
-    """(location, trails) of one log database; module level so a process pool can run it."""
-    return log_location(path), read_nuplan_log(path)
-
-
-def write_nuplan_location(task: tuple[str, pd.DataFrame, Path, Path, float]) -> Path:
-    """Write one location's dataset: trails shifted by the origin, plus the map's nearby lanes."""
-    location, trails, gpkg, out_dir, margin_m = task
-    origin = tuple(float(v) for v in np.round(trails[["x", "y"]].to_numpy().mean(axis=0)))
-    shifted = trails.assign(x=trails["x"] - origin[0], y=trails["y"] - origin[1])
-    lanes = lanes_near(read_nuplan_lanes(gpkg, origin=origin), shifted, margin_m=margin_m)
-    meta = DatasetMeta(
+def nuplan_meta(location: str, gpkg: Path, origin: tuple[float, float], logs: int) -> DatasetMeta:
+    return DatasetMeta(
         name=f"nuplan-{location}", frame="local", lefthand=NUPLAN_LOCATIONS[location], origin=origin,
-        source=SOURCE_NAME, description=f"nuPlan {location}: {shifted['recording'].nunique()} logs, map {gpkg.parent.name}",
+        source=SOURCE_NAME, description=f"nuPlan {location}: {logs} logs, map {gpkg.parent.name}",
         extra={"has_ego": True, "location": location, "map_version": gpkg.parent.name},
     )
-    return write_dataset(out_dir / location, meta, shifted, lanes)
 
 
 class NuPlanSource:
@@ -100,10 +87,24 @@ class NuPlanSource:
         return [found[name] for name in names]
 
     def build(self, out_dir: Path) -> None:
-        results = map_recordings(read_log, self.log_files(), workers=self.workers, label="nuplan logs")
-        by_location: dict[str, list[pd.DataFrame]] = {}
-        for location, trails in results:
-            by_location.setdefault(location, []).append(trails)
-        tasks = [(location, concat_trails(frames), map_file(self.root, location), Path(out_dir), self.lane_margin_m)
-                 for location, frames in sorted(by_location.items())]
-        map_recordings(write_nuplan_location, tasks, workers=self.workers, label="nuplan locations")
+        """Convert log by log: each log's trails go straight to its location's scratch file.
+
+        Logs are visited in trail-id order (ids are ``<log>:<track>``), so every location's file comes
+        out sorted without a sort over the whole location; memory holds a few logs at a time.
+        """
+        out_dir = Path(out_dir)
+        files = sorted(self.log_files(), key=lambda p: p.stem + ":")
+        locations = {path: log_location(path) for path in files}
+        gpkgs = {location: map_file(self.root, location) for location in sorted(set(locations.values()))}
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix=".nuplan-", dir=out_dir) as scratch:
+            streams = {location: StreamedLocation(Path(scratch) / f"{location}.parquet") for location in gpkgs}
+            trails = iter_recordings(read_nuplan_log, files, workers=self.workers, label="nuplan logs")
+            for path, log_trails in zip(files, trails, strict=True):
+                streams[locations[path]].append(log_trails, source=str(path))
+            for location, stream in streams.items():
+                gpkg = gpkgs[location]
+                stream.finish(out_dir / location, margin_m=self.lane_margin_m,
+                              meta=lambda origin, logs, loc=location, g=gpkg: nuplan_meta(loc, g, origin, logs),
+                              lanes=lambda origin, g=gpkg: read_nuplan_lanes(g, origin=origin))
+                print(f"[nuplan] {location}: {len(stream.recordings)} logs -> {out_dir / location}", flush=True)

@@ -11,19 +11,20 @@ Coordinates are the map frame minus ``origin`` (the rounded mean trail position)
 
 from __future__ import annotations
 
+import tempfile
+from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from trailtr_pl.format import DatasetMeta, write_dataset
+from trailtr_pl.format import DatasetMeta
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, require_dir
-from trailtr_pl.sources.lane_crop import lanes_near
 from trailtr_pl.sources.nuscenes_map import read_expansion_lanes
 from trailtr_pl.sources.nuscenes_tables import lookup, read_table
-from trailtr_pl.sources.parallel import map_recordings
 from trailtr_pl.sources.rotations import quaternion_to_yaw
+from trailtr_pl.sources.streamed_location import StreamedLocation
 from trailtr_pl.sources.trail_table import concat_trails, trails_frame
 
 SOURCE_NAME = "trailtr_pl.sources.nuscenes/1"
@@ -68,8 +69,22 @@ def scene_list(scenes: list[str] | str | None) -> list[str] | None:
     return [name for name in names if name]
 
 
-def _chosen_scenes(version_dir: Path, names: list[str] | None, missing_scenes: str = "error") -> pd.DataFrame:
-    scenes = read_table(version_dir, "scene")
+class _Tables:
+    """The release's tables, each read (and checked) once per conversion, on first use."""
+
+    def __init__(self, version_dir: Path) -> None:
+        self.dir = version_dir
+        self._read: dict[str, pd.DataFrame] = {}
+
+    def __call__(self, table: str) -> pd.DataFrame:
+        if table not in self._read:
+            self._read[table] = read_table(self.dir, table)
+        return self._read[table]
+
+
+def _chosen_scenes(tables: _Tables, names: list[str] | None, missing_scenes: str = "error") -> pd.DataFrame:
+    version_dir = tables.dir
+    scenes = tables("scene")
     if names is not None:
         unknown = sorted(set(names) - set(scenes["name"]))
         if unknown and missing_scenes == "error":
@@ -80,7 +95,7 @@ def _chosen_scenes(version_dir: Path, names: list[str] | None, missing_scenes: s
             print(f"[nuscenes] {len(unknown)} of {len(set(names))} requested scenes are not in {version_dir.name} "
                   f"and are skipped (first: {unknown[0]})", flush=True)
         scenes = scenes[scenes["name"].isin(names)]
-    logs = read_table(version_dir, "log")
+    logs = tables("log")
     scenes = scenes.assign(location=lookup(scenes["log_token"], logs, "location", records=scenes["token"],
                                            file=version_dir / "scene.json", what="log_token"))
     unknown = ~scenes["location"].isin(list(NUSCENES_LOCATIONS))
@@ -91,10 +106,11 @@ def _chosen_scenes(version_dir: Path, names: list[str] | None, missing_scenes: s
     return scenes
 
 
-def _object_trails(version_dir: Path, samples: pd.DataFrame) -> pd.DataFrame:
-    boxes = read_table(version_dir, "sample_annotation")
+def _object_trails(tables: _Tables, samples: pd.DataFrame) -> pd.DataFrame:
+    version_dir = tables.dir
+    boxes = tables("sample_annotation")
     boxes = boxes[boxes["sample_token"].isin(samples.index)]
-    instances, categories = read_table(version_dir, "instance"), read_table(version_dir, "category")
+    instances, categories = tables("instance"), tables("category")
     file = version_dir / "sample_annotation.json"
     category_token = lookup(boxes["instance_token"], instances, "category_token", records=boxes["token"],
                             file=file, what="instance_token")
@@ -114,16 +130,17 @@ def _object_trails(version_dir: Path, samples: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def _ego_trails(version_dir: Path, samples: pd.DataFrame, *, keyframes_only: bool) -> pd.DataFrame:
-    records = read_table(version_dir, "sample_data")
+def _ego_trails(tables: _Tables, samples: pd.DataFrame, *, keyframes_only: bool) -> pd.DataFrame:
+    version_dir = tables.dir
+    records = tables("sample_data")
     records = records[records["sample_token"].isin(samples.index)]
-    sensors = read_table(version_dir, "calibrated_sensor").merge(
-        read_table(version_dir, "sensor"), left_on="sensor_token", right_on="token", suffixes=("", "_sensor"))
+    sensors = tables("calibrated_sensor").merge(
+        tables("sensor"), left_on="sensor_token", right_on="token", suffixes=("", "_sensor"))
     channel = records["calibrated_sensor_token"].map(sensors.set_index("token")["channel"])
     records = records[(channel == EGO_CHANNEL).to_numpy()]
     if keyframes_only:
         records = records[records["is_key_frame"].astype(bool)]
-    poses = read_table(version_dir, "ego_pose")
+    poses = tables("ego_pose")
     file = version_dir / "sample_data.json"
     rotation = lookup(records["ego_pose_token"], poses, "rotation", records=records["token"], file=file, what="ego_pose_token")
     translation = lookup(records["ego_pose_token"], poses, "translation", records=records["token"], file=file,
@@ -139,43 +156,40 @@ def _ego_trails(version_dir: Path, samples: pd.DataFrame, *, keyframes_only: boo
     )
 
 
-def read_nuscenes_trails(version_dir: Path, *, scenes: list[str] | None = None, keyframes_only: bool = False,
-                         missing_scenes: str = "error") -> dict[str, pd.DataFrame]:
-    """Trails of the chosen scenes (all when None), in the map frame, per location.
+def iter_nuscenes_trails(version_dir: Path, *, scenes: list[str] | None = None, keyframes_only: bool = False,
+                         missing_scenes: str = "error", scenes_per_chunk: int = 20) -> Iterator[tuple[str, pd.DataFrame]]:
+    """(location, trails in the map frame) for chunks of ``scenes_per_chunk`` chosen scenes (all when None).
 
-    ``missing_scenes``: ``error`` (default) or ``skip`` for requested scenes that this release lacks.
+    Chunks come location by location, each location's scenes in trail-id order (ids are
+    ``<scene>:<instance>``), so they can be appended to the location's file as they come. Only the
+    release's tables and one chunk's trails are in memory. ``missing_scenes``: ``error`` (default) or
+    ``skip`` for requested scenes that this release lacks.
     """
     if missing_scenes not in ("error", "skip"):
         raise ValueError(f"missing_scenes must be 'error' or 'skip', got {missing_scenes!r}")
-    version_dir = Path(version_dir)
-    chosen = _chosen_scenes(version_dir, scenes, missing_scenes)
-    samples = read_table(version_dir, "sample")
+    tables = _Tables(Path(version_dir))
+    chosen = _chosen_scenes(tables, scenes, missing_scenes)
+    samples = tables("sample")
     samples = samples[samples["scene_token"].isin(chosen["token"])]
     by_token = chosen.set_index("token")
     samples = samples.assign(scene=samples["scene_token"].map(by_token["name"]))
     samples["start_us"] = samples.groupby("scene_token")["timestamp"].transform("min")
     samples["t"] = (samples["timestamp"] - samples["start_us"]) * 1e-6
     samples = samples.set_index("token")
-    trails = concat_trails([_object_trails(version_dir, samples),
-                            _ego_trails(version_dir, samples, keyframes_only=keyframes_only)])
-    location = trails["recording"].map(chosen.set_index("name")["location"])
-    return {name: trails[(location == name).to_numpy()].reset_index(drop=True) for name in sorted(set(location))}
+    for location in sorted(set(chosen["location"])):
+        names = sorted(chosen.loc[chosen["location"] == location, "name"], key=lambda name: name + ":")
+        for start in range(0, len(names), scenes_per_chunk):
+            part = samples[samples["scene"].isin(names[start:start + scenes_per_chunk])]
+            yield location, concat_trails([_object_trails(tables, part),
+                                           _ego_trails(tables, part, keyframes_only=keyframes_only)])
 
 
-def write_location(task: tuple[str, pd.DataFrame, Path, Path, float]) -> Path:
-    """Write one location's dataset: trails shifted by the origin, plus the nearby expansion lanes."""
-    location, trails, map_path, out_dir, margin_m = task
-    if not map_path.is_file():
-        raise RawDataError(file=map_path, message=f"map expansion 1.3 of location {location!r} is missing")
-    origin = tuple(float(v) for v in np.round(trails[["x", "y"]].to_numpy().mean(axis=0)))
-    shifted = trails.assign(x=trails["x"] - origin[0], y=trails["y"] - origin[1])
-    lanes = lanes_near(read_expansion_lanes(map_path, origin=origin), shifted, margin_m=margin_m)
-    meta = DatasetMeta(
+def nuscenes_meta(location: str, origin: tuple[float, float], scenes: int) -> DatasetMeta:
+    return DatasetMeta(
         name=f"nuscenes-{location}", frame="local", lefthand=NUSCENES_LOCATIONS[location], origin=origin,
-        source=SOURCE_NAME, description=f"nuScenes {location}: {shifted['recording'].nunique()} scenes",
+        source=SOURCE_NAME, description=f"nuScenes {location}: {scenes} scenes",
         extra={"has_ego": True, "location": location},
     )
-    return write_dataset(out_dir / location, meta, shifted, lanes)
 
 
 class NuScenesSource:
@@ -184,10 +198,14 @@ class NuScenesSource:
     ``scenes`` takes the shipped official splits (``train``, ``val``, ``test``, ``mini_train``,
     ``mini_val``: the devkit's scene lists), the geographic split (``geo_train``/``geo_val``/``geo_test``),
     a list of scene names, or a text file of them (see ``scene_list``).
+
+    Scenes are converted ``scenes_per_chunk`` at a time and streamed into the location's dataset, so
+    the trails never sit in memory whole. The release's JSON tables do (every scene needs them, and
+    JSON cannot be read by record); there is no worker pool, as each worker would need its own copy.
     """
 
     def __init__(self, *, root: str, version: str = "v1.0-trainval", scenes: list[str] | str | None = None,
-                 keyframes_only: bool = False, lane_margin_m: float = 30.0, workers: int = 1,
+                 keyframes_only: bool = False, lane_margin_m: float = 30.0, scenes_per_chunk: int = 20,
                  missing_scenes: str = "error") -> None:
         self.root = Path(root)
         self.missing_scenes = missing_scenes
@@ -195,13 +213,34 @@ class NuScenesSource:
         self.scenes = scenes
         self.keyframes_only = bool(keyframes_only)
         self.lane_margin_m = float(lane_margin_m)
-        self.workers = int(workers)
+        self.scenes_per_chunk = int(scenes_per_chunk)
 
     def build(self, out_dir: Path) -> None:
+        """Convert chunk by chunk of scenes, streaming each location into its dataset folder."""
         root = require_dir(self.root, dataset="nuScenes", layout=NUSCENES_LAYOUT)
         version_dir = require_dir(root / self.version, dataset=f"nuScenes {self.version}", layout=NUSCENES_LAYOUT)
-        per_location = read_nuscenes_trails(version_dir, scenes=scene_list(self.scenes),
-                                            keyframes_only=self.keyframes_only, missing_scenes=self.missing_scenes)
-        tasks = [(location, trails, root / "maps" / "expansion" / f"{location}.json", Path(out_dir), self.lane_margin_m)
-                 for location, trails in per_location.items()]
-        map_recordings(write_location, tasks, workers=self.workers, label="nuscenes locations")
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        chunks = iter_nuscenes_trails(version_dir, scenes=scene_list(self.scenes), keyframes_only=self.keyframes_only,
+                                      missing_scenes=self.missing_scenes, scenes_per_chunk=self.scenes_per_chunk)
+        with tempfile.TemporaryDirectory(prefix=".nuscenes-", dir=out_dir) as scratch:
+            location, stream = None, None
+            for chunk_location, trails in chunks:
+                if chunk_location != location:
+                    if stream is not None:
+                        self._finish(stream, location, root, out_dir)
+                    location = chunk_location
+                    map_path = root / "maps" / "expansion" / f"{location}.json"
+                    if not map_path.is_file():
+                        raise RawDataError(file=map_path, message=f"map expansion 1.3 of location {location!r} is missing")
+                    stream = StreamedLocation(Path(scratch) / f"{location}.parquet")
+                stream.append(trails, source=f"{version_dir} ({location})")
+            if stream is not None:
+                self._finish(stream, location, root, out_dir)
+
+    def _finish(self, stream: StreamedLocation, location: str, root: Path, out_dir: Path) -> None:
+        map_path = root / "maps" / "expansion" / f"{location}.json"
+        stream.finish(out_dir / location, margin_m=self.lane_margin_m,
+                      meta=lambda origin, scenes: nuscenes_meta(location, origin, scenes),
+                      lanes=lambda origin: read_expansion_lanes(map_path, origin=origin))
+        print(f"[nuscenes] {location}: {len(stream.recordings)} scenes -> {out_dir / location}", flush=True)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Sequence
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import TypeVar
 
@@ -38,3 +39,40 @@ def map_recordings(
             results[futures[future]] = future.result()
             report(done)
     return results  # type: ignore[return-value]
+
+
+def iter_recordings(
+    convert: Callable[[Item], Result], items: Sequence[Item], *, workers: int = 1, label: str = "converting"
+) -> Iterator[Result]:
+    """``convert`` applied to every item, yielded in input order as soon as each is ready.
+
+    Unlike ``map_recordings`` the results are not collected: the caller writes each one out, and at most
+    ``2 * workers`` converted recordings wait in memory, so a whole release streams through.
+    """
+    total = len(items)
+
+    def report(done: int) -> None:
+        end = "\n" if done == total else "\r"
+        print(f"{label}: {done}/{total} recordings", end=end, file=sys.stderr, flush=True)
+
+    if workers <= 1 or total <= 1:
+        for done, item in enumerate(items, start=1):
+            yield convert(item)
+            report(done)
+        return
+    with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
+        pending: deque = deque()
+        upcoming = iter(items)
+        for item in upcoming:
+            pending.append(pool.submit(convert, item))
+            if len(pending) >= 2 * workers:
+                break
+        done = 0
+        while pending:
+            result = pending.popleft().result()
+            for item in upcoming:
+                pending.append(pool.submit(convert, item))
+                break
+            done += 1
+            report(done)
+            yield result
