@@ -81,3 +81,30 @@ def test_logs_stream_into_one_sorted_location_dataset(tmp_path):
     assert data.meta.description.startswith("nuPlan us-ma-boston: 3 logs")
     assert not any(p.name.startswith(".nuplan-") for p in (tmp_path / "out").iterdir())  # scratch removed
     assert {lane.id for lane in data.lanes} >= {"lane_10", "connector_1"}
+
+
+def test_shipped_log_lists_are_the_devkit_splits():
+    import re
+
+    from trailtr_pl.sources.nuplan import shipped_logs
+
+    val, test = shipped_logs("val"), shipped_logs("test")
+    assert (len(val), len(test)) == (1381, 1349)
+    pattern = re.compile(r"^\d{4}(\.\d{2}){5}_veh-\d+_\d{5}_\d{5}$")
+    assert all(pattern.match(name) for name in val + test)
+    assert len(set(val)) == len(val) and not set(val) & set(test)
+    assert LOG not in val and LOG not in test  # the fixture's log is a devkit train log
+
+
+def test_train_is_every_log_outside_val_and_test(tmp_path):
+    from fixtures_nuplan import write_db
+
+    from trailtr_pl.sources.nuplan import shipped_logs
+
+    root = write_nuplan(tmp_path / "nuplan")
+    val_log = shipped_logs("val")[0]
+    write_db(root / "nuplan-v1.1" / "splits" / "val" / f"{val_log}.db", log=val_log)
+    assert [p.stem for p in NuPlanSource(root=str(root), logs="train").log_files()] == [LOG]
+    with pytest.raises(RawDataNotFoundError, match=shipped_logs("val")[1]):
+        NuPlanSource(root=str(root), logs="val").log_files()
+    assert [p.stem for p in NuPlanSource(root=str(root), logs="val", missing_logs="skip").log_files()] == [val_log]

@@ -14,7 +14,7 @@ splits:
       nuplan:
         _target_: trailtr_pl.sources.nuplan.NuPlanSource
         root: ${paths.data_root}/nuplan
-        logs: ${paths.data_root}/nuplan/splits/train.txt
+        logs: train
         lane_margin_m: 30.0
         workers: 1
   val:

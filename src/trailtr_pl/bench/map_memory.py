@@ -1,4 +1,4 @@
-"""Peak memory of map inference against area: ``python -m trailtr_pl.bench map_memory [--sizes 3,6,12]``.
+"""Peak memory of map inference against area: ``python -m trailtr_pl.bench map_memory [--sizes 4,8,16]``.
 
 For each size n it writes a synthetic n x n block town (``road_grid_dataset``, 80 m blocks, trails in
 proportion to the area, so the trail table grows like the area), then builds its map with the rule-based
@@ -21,15 +21,16 @@ from pathlib import Path
 import numpy as np
 
 
-def _build(mode: str, folder: str, out: str, chunk_rows: int, queue) -> None:
+def _build(mode: str, folder: str, out: str, chunk_rows: int, block_m: float, queue) -> None:
     from trailtr_pl.data.dataset import RasterSettings, prepare_trails
     from trailtr_pl.format import read_dataset
     from trailtr_pl.mapping.inference import BlockedTilePredictor, TilePredictor
     from trailtr_pl.mapping.pipeline import MapSettings, build_map, plan_hashes
+    from trailtr_pl.mapping.tiling import MapTiling
     from trailtr_pl.mapping.trail_blocks import bucket_segments
     from trailtr_pl.model.rule_based import RuleBasedExtractor
 
-    settings = MapSettings()
+    settings = MapSettings(tiling=MapTiling(block_m=block_m))
     raster = RasterSettings(bins=6, speed_channel=True, sigma=2.0)
     net = RuleBasedExtractor(bins=6, speed_channel=True)
     baseline = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -53,9 +54,12 @@ def _build(mode: str, folder: str, out: str, chunk_rows: int, queue) -> None:
 
 def main(argv: list[str]) -> None:
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench map_memory")
-    parser.add_argument("--sizes", default="3,6,12", help="town sizes in blocks per side")
-    parser.add_argument("--trails-per-block", type=int, default=12)
+    parser.add_argument("--sizes", default="4,8,16", help="town sizes in blocks per side")
+    parser.add_argument("--trails-per-block", type=int, default=20)
     parser.add_argument("--chunk-rows", type=int, default=200_000)
+    parser.add_argument("--block-m", type=float, default=60.0,
+                        help="stitching/bucketing block; a neighbourhood is 3 x 3 blocks, so towns several "
+                             "neighbourhoods wide show whether memory follows the area")
     args = parser.parse_args(argv)
     from trailtr_pl.format import write_dataset
     from trailtr_pl.synthetic import road_grid_dataset
@@ -73,7 +77,7 @@ def main(argv: list[str]) -> None:
             for mode in ("streamed", "in_memory"):
                 queue = context.Queue()
                 child = context.Process(target=_build, args=(mode, str(folder), f"{tmp}/{mode}", args.chunk_rows,
-                                                             queue))
+                                                             args.block_m, queue))
                 child.start()
                 _, peak, seconds, summary = queue.get()
                 child.join()

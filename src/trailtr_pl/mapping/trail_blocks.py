@@ -63,7 +63,7 @@ class TrailBlocks:
     max_width_m: float
     segments: int
     density: TrailDensity
-    cache_size: int = 8
+    cache_size: int = 2
     _cache: OrderedDict = field(default_factory=OrderedDict, repr=False)
 
     def radius(self, tiling: MapTiling) -> int:

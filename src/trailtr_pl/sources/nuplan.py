@@ -5,12 +5,16 @@ its ``log.map_version`` when that names a map folder, else its ``log.location`` 
 ``las_vegas`` are mapped to the map folder names). Lanes are cropped to ``lane_margin_m`` around the
 split's trails. Logs are converted one at a time (``workers`` in parallel) and streamed into their
 location's dataset (``StreamedLocation``), so memory does not grow with the number of logs. Coordinates are the map's UTM frame minus ``origin`` (the rounded mean trail position).
-The original train/val split is a list of log names (or a text file with one per line) per split.
+The original split: ``logs=val`` and ``logs=test`` are the devkit's log lists (shipped in
+``sources/splits/nuplan_{val,test}.txt``), ``logs=train`` every log under the root that is in neither
+(the devkit's 13,180 train logs when the root holds the whole release). ``logs`` also takes a list
+of names or a text file with one per line.
 """
 
 from __future__ import annotations
 
 import tempfile
+from importlib import resources
 from pathlib import Path
 
 from trailtr_pl.format import DatasetMeta
@@ -30,6 +34,20 @@ LOCATION_ALIASES = {"las_vegas": "us-nv-las-vegas-strip", "pittsburgh": "us-pa-p
 NUPLAN_LAYOUT = """  <root>/**/<log name>.db                       (nuPlan log databases, e.g. <root>/nuplan-v1.1/splits/mini/)
   <root>/maps/<location>/<version>/map.gpkg      (locations: us-nv-las-vegas-strip, us-pa-pittsburgh-hazelwood,
                                                   us-ma-boston, sg-one-north)"""
+
+SHIPPED_LOG_LISTS = ("val", "test")  # log_splits of nuplan-devkit's splitter/nuplan.yaml
+TRAIN_LOGS = "train"  # every log in the root that is in no shipped list
+
+
+def shipped_logs(name: str) -> list[str]:
+    """The devkit's ``val`` (1,381) or ``test`` (1,349) log names."""
+    text = resources.files("trailtr_pl.sources").joinpath(f"splits/nuplan_{name}.txt").read_text()
+    return _names(text)
+
+
+def _names(text: str) -> list[str]:
+    names = (line.split("#", 1)[0].strip() for line in text.splitlines())
+    return [name for name in names if name]
 
 
 def log_location(path: Path) -> str:
@@ -64,23 +82,37 @@ class NuPlanSource:
     """nuPlan logs under ``root`` (all, a list of log names, or a text file of them)."""
 
     def __init__(self, *, root: str, logs: list[str] | str | None = None, lane_margin_m: float = 30.0,
-                 workers: int = 1) -> None:
+                 workers: int = 1, missing_logs: str = "error") -> None:
+        if missing_logs not in ("error", "skip"):
+            raise ValueError(f"missing_logs must be 'error' or 'skip', got {missing_logs!r}")
         self.root = Path(root)
         self.logs = logs
         self.lane_margin_m = float(lane_margin_m)
         self.workers = int(workers)
+        self.missing_logs = missing_logs
 
     def log_files(self) -> list[Path]:
+        """The chosen logs' database files; listed logs absent from the root are an error (or skipped)."""
         root = require_dir(self.root, dataset="nuPlan", layout=NUPLAN_LAYOUT)
         found = {p.stem: p for p in sorted(root.rglob("*.db"))}
         names = self.logs
-        if isinstance(names, str):
+        if names == TRAIN_LOGS:
+            held_out = {name for split in SHIPPED_LOG_LISTS for name in shipped_logs(split)}
+            names = sorted(set(found) - held_out)
+        elif isinstance(names, str) and names in SHIPPED_LOG_LISTS:
+            names = shipped_logs(names)
+        elif isinstance(names, str):
             listing = Path(names).expanduser()
             if not listing.is_file():
-                raise RawDataNotFoundError(dataset="nuPlan log list", path=listing, layout="  one log name per line")
-            names = [line.strip() for line in listing.read_text().splitlines() if line.strip()]
-        names = sorted(found) if names is None else names
+                raise RawDataNotFoundError(dataset="nuPlan log list", path=listing,
+                                           layout=f"  one log name per line, or one of {[TRAIN_LOGS, *SHIPPED_LOG_LISTS]}")
+            names = _names(listing.read_text())
+        names = sorted(found) if names is None else list(names)
         absent = [name for name in names if name not in found]
+        if absent and self.missing_logs == "skip" and len(absent) < len(names):
+            print(f"[nuplan] {len(absent)} of {len(names)} listed logs are not under {root} and are skipped "
+                  f"(first: {absent[0]})", flush=True)
+            names, absent = [name for name in names if name in found], []
         if absent or not names:
             raise RawDataNotFoundError(dataset=f"nuPlan log {absent[0]!r}" if absent else "nuPlan (no .db logs found)",
                                        path=root / f"{absent[0]}.db" if absent else root, layout=NUPLAN_LAYOUT)
