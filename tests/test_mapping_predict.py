@@ -81,3 +81,22 @@ def test_recall_counts_only_driven_lanes_by_default(tmp_path: Path) -> None:
     assert scores[True]["precision"] == pytest.approx(1.0) and scores[True]["recall"] == pytest.approx(1.0)
     assert scores[False]["recall"] == pytest.approx(2 / 3, abs=0.01)  # the undriven lane is a third of the length
     assert scores[False]["precision"] == pytest.approx(1.0)
+
+
+def test_two_processes_give_the_one_process_map(tmp_path: Path) -> None:
+    """``devices=2``: two DDP-spawned processes (gloo on CPU), one region each, merged by rank 0."""
+    from trailtr_pl import predict
+
+    data = _dataset(tmp_path / "road")
+    common = ["model=rule_based", "dataset=folder", f"dataset.path={data}", "progress=false", "block_m=60",
+              f"paths.log_dir={tmp_path / 'logs'}", "logger=none"]
+    [single] = predict.run(_compose("predict", [*common, f"out={tmp_path / 'one'}"]))
+    [merged] = predict.run(_compose("predict", [*common, f"out={tmp_path / 'two'}", "devices=2"]))
+    GlobalHydra.instance().clear()
+    one, two = read_lanes(tmp_path / "one" / "lanes.geojson"), read_lanes(tmp_path / "two" / "lanes.geojson")
+    assert merged["devices"] == 2 and merged["blocks"] == single["blocks"] >= 2 and len(one) > 0
+    assert [lane.id for lane in two] == [lane.id for lane in one]
+    for a, b in zip(two, one, strict=True):
+        assert a.successors == b.successors and np.allclose(a.points, b.points, atol=1e-6)
+    assert (tmp_path / "two" / "map.png").stat().st_size > 0
+    assert not list(tmp_path.glob(".two.*"))  # the per-process work folder is gone

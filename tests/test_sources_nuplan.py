@@ -98,7 +98,6 @@ def test_shipped_log_lists_are_the_devkit_splits():
 
 def test_train_is_every_log_outside_val_and_test(tmp_path):
     from fixtures_nuplan import write_db
-
     from trailtr_pl.sources.nuplan import shipped_logs
 
     root = write_nuplan(tmp_path / "nuplan")

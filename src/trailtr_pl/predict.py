@@ -1,13 +1,15 @@
 """Infer a driving map from trails: ``python -m trailtr_pl.predict ckpt=PATH dataset=... out=DIR``.
 
-See ``conf/predict.yaml`` for the keys (``update``, ``region``, ``merge``, ...) and
-``trailtr_pl.mapping.pipeline`` for what is written and how memory stays bounded. Several trail
-datasets under the split give one map folder each, ``out/<dataset name>``.
+See ``conf/predict.yaml`` for the keys (``update``, ``region``, ``merge``, ``devices``, ...) and
+``trailtr_pl.mapping.pipeline`` for what is written and how memory stays bounded: the trails are
+streamed from trails.parquet into per-block segment files (``mapping.trail_blocks``), so no step holds
+the whole area. ``devices=N`` runs N processes (Lightning Fabric with DDP spawn; one GPU each with
+``device=cuda``), each building one region, and merges them. Several trail datasets under the split
+give one map folder each, ``out/<dataset name>``.
 """
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import json
 import tempfile
@@ -64,45 +66,139 @@ def parse_region(text: str | None) -> tuple[int, int]:
 
 def run(cfg: Any) -> list[dict[str, Any]]:
     """Everything ``python -m trailtr_pl.predict`` does, for a composed config; returns the summaries."""
-    from trailtr_pl.format import META_FILE, TRAILS_FILE, read_meta
-    from trailtr_pl.mapping.inference import BlockedTilePredictor
-    from trailtr_pl.mapping.render import render_map
-    from trailtr_pl.mapping.trail_blocks import bucket_segments
-    from trailtr_pl.prepare import prepare_from_config
-
+    if int(cfg.get("devices", 1)) > 1 and not cfg.merge:
+        return run_on_devices(cfg)
     net, data, model_id = load_model(cfg)
     settings = map_settings(cfg, data)
     if cfg.merge:
         summary = merge_regions([Path(p) for p in cfg.merge], Path(cfg.out), settings=settings)
         print(json.dumps(summary, indent=1))
         return [summary]
+    from trailtr_pl.mapping.trail_blocks import bucket_segments
+    from trailtr_pl.prepare import prepare_from_config
+
     net = net.to(cfg.device)
     folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
     summaries = []
     for folder in folders:
-        meta = read_meta(Path(folder) / META_FILE)  # inference reads the trails alone, never lanes.geojson
-        out = Path(cfg.out) if len(folders) == 1 else Path(cfg.out) / meta.name
-        update = None
-        previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
-        if previous:
-            update = Path(previous) if len(folders) == 1 else Path(previous) / meta.name
+        out, update = _out_and_update(cfg, folder, len(folders))
         out.parent.mkdir(parents=True, exist_ok=True)
         # The bucketed segments can be as large as the trails; keep them on the output's disk.
         with tempfile.TemporaryDirectory(prefix=f".{out.name}.segments-", dir=out.parent) as scratch:
-            blocks = bucket_segments(Path(folder) / TRAILS_FILE, scratch, block_m=settings.tiling.block_m,
+            blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=settings.tiling.block_m,
                                      min_speed_mps=float(data.get("min_speed_mps", 1.0)),
                                      rows_per_chunk=int(cfg.trail_chunk_rows), progress=bool(cfg.progress))
-            predictor = BlockedTilePredictor(net=net, blocks=blocks, tiling=settings.tiling,
-                                             raster=raster_settings(data), device=cfg.device)
-            density = functools.partial(render_map, weights=blocks.density.points()[1],
-                                        cell_m=blocks.density.cell_m)
-            centres = blocks.density.points()[0]
-            summary = build_map(hashes=blocks.tile_hashes(settings.tiling), predictor=predictor, settings=settings,
-                                out_dir=out, model_id=model_id, previous=update, region=parse_region(cfg.region),
-                                progress=bool(cfg.progress),
-                                render=lambda lanes, path, draw=density, xy=centres: draw(lanes, xy, path))
-        print(f"[predict] {meta.name}: {json.dumps(summary)} -> {out}")
+            summary = _build_folder(cfg, net, data, model_id, blocks, out, update, parse_region(cfg.region),
+                                    device=cfg.device, progress=bool(cfg.progress))
+        print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")
         summaries.append(summary)
+    return summaries
+
+
+def _out_and_update(cfg: Any, folder: Path, folders: int) -> tuple[Path, Path | None]:
+    """Where a dataset folder's map goes, and the earlier map of it to update (or None)."""
+    from trailtr_pl.format import META_FILE, read_meta
+
+    name = read_meta(Path(folder) / META_FILE).name  # inference reads the trails alone, never lanes.geojson
+    out = Path(cfg.out) if folders == 1 else Path(cfg.out) / name
+    previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
+    update = None
+    if previous:
+        update = Path(previous) if folders == 1 else Path(previous) / name
+    return out, update
+
+
+def _density_renderer(blocks: Any) -> Any:
+    """``render(lanes, png_path)`` drawing over the trail density (also saved beside the PNG for merging)."""
+    from trailtr_pl.mapping.render import render_map
+
+    centres, counts = blocks.density.points()
+
+    def render(lanes: list, path: Path) -> None:
+        render_map(lanes, centres, path, weights=counts, cell_m=blocks.density.cell_m)
+
+    return render
+
+
+def _build_folder(cfg: Any, net: Any, data: dict[str, Any], model_id: str, blocks: Any, out: Path,
+                  update: Path | None, region: tuple[int, int], *, device: Any, progress: bool) -> dict[str, Any]:
+    from trailtr_pl.mapping.inference import BlockedTilePredictor
+
+    settings = map_settings(cfg, data)
+    predictor = BlockedTilePredictor(net=net, blocks=blocks, tiling=settings.tiling, raster=raster_settings(data),
+                                     device=device)
+    return build_map(hashes=blocks.tile_hashes(settings.tiling), predictor=predictor, settings=settings, out_dir=out,
+                     model_id=model_id, previous=update, region=region, progress=progress,
+                     render=_density_renderer(blocks))
+
+
+def run_on_devices(cfg: Any) -> list[dict[str, Any]]:
+    """``devices=N``: N processes (Lightning Fabric, DDP spawn), each building region ``rank/N``; rank 0
+    then merges the regions into ``out``.
+
+    Tiles are independent, so the ranks never talk during inference; rank 0 buckets the trails once
+    into a scratch store that every rank reads. With ``device=cuda`` each rank gets its own GPU.
+    """
+    from lightning.fabric import Fabric
+    from omegaconf import OmegaConf
+
+    if cfg.region:
+        raise ValueError("devices > 1 splits the area into regions itself; leave region unset")
+    # Resolve here: interpolations such as ${hydra:...} need the parent's Hydra state.
+    config = {key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
+              for key in cfg if key != "hydra"}
+    accelerator = "cuda" if str(cfg.device).startswith("cuda") else "cpu"
+    fabric = Fabric(accelerator=accelerator, devices=int(cfg.devices), strategy="ddp_spawn")
+    return fabric.launch(_predict_rank, config)
+
+
+def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
+    import shutil
+
+    from omegaconf import OmegaConf
+
+    from trailtr_pl.mapping.render import render_map
+    from trailtr_pl.mapping.trail_blocks import TrailBlocks, bucket_segments
+    from trailtr_pl.prepare import prepare_from_config
+
+    cfg = OmegaConf.create(config)
+    rank, world = fabric.global_rank, fabric.world_size
+    progress = bool(cfg.progress) and rank == 0
+    net, data, model_id = load_model(cfg)
+    net = net.to(fabric.device)
+    settings = map_settings(cfg, data)
+    out_root = Path(cfg.out)
+    work = out_root.parent / f".{out_root.name}.devices"
+    if rank == 0:
+        shutil.rmtree(work, ignore_errors=True)
+        folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
+        for k, folder in enumerate(folders):
+            bucket_segments(Path(folder) / "trails.parquet", work / f"segments-{k}", block_m=settings.tiling.block_m,
+                            min_speed_mps=float(data.get("min_speed_mps", 1.0)),
+                            rows_per_chunk=int(cfg.trail_chunk_rows), progress=progress).save()
+    fabric.barrier()
+    folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]  # rank 0 has built them: a cache hit
+    for k, folder in enumerate(folders):
+        out, update = _out_and_update(cfg, folder, len(folders))
+        blocks = TrailBlocks.open(work / f"segments-{k}")
+        _build_folder(cfg, net, data, model_id, blocks, work / f"map-{k}" / f"region-{rank}", update, (rank, world),
+                      device=fabric.device, progress=progress)
+    fabric.barrier()
+    summaries = []
+    if rank == 0:
+        for k, folder in enumerate(folders):
+            out, _ = _out_and_update(cfg, folder, len(folders))
+            blocks = TrailBlocks.open(work / f"segments-{k}")
+            centres, counts = blocks.density.points()
+            summary = merge_regions(
+                [work / f"map-{k}" / f"region-{r}" for r in range(world)], out, settings=settings,
+                render=lambda lanes, path, xy=centres, w=counts, c=blocks.density.cell_m: render_map(
+                    lanes, xy, path, weights=w, cell_m=c))
+            summary["devices"] = world
+            print(f"[predict] {out.name}: {json.dumps(summary)} -> {out} ({world} processes)")
+            summaries.append(summary)
+        shutil.rmtree(work, ignore_errors=True)
+    fabric.barrier()
     return summaries
 
 

@@ -15,6 +15,7 @@ of the current block row, as blocks are visited row by row.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from collections import OrderedDict
@@ -65,6 +66,34 @@ class TrailBlocks:
     density: TrailDensity
     cache_size: int = 2
     _cache: OrderedDict = field(default_factory=OrderedDict, repr=False)
+
+    def save(self) -> Path:
+        """Write ``manifest.json`` (and the density) so other processes can ``open`` the folder."""
+        centres, counts = self.density.points()
+        np.savez(self.folder / "density.npz", cells=np.floor(centres / self.density.cell_m).astype(np.int64),
+                 counts=counts.astype(np.int64), cell_m=self.density.cell_m)
+        manifest = {"block_m": self.block_m, "max_length_m": self.max_length_m, "max_width_m": self.max_width_m,
+                    "segments": self.segments,
+                    "parts": [[bx, by, [str(p.relative_to(self.folder)) for p in paths]]
+                              for (bx, by), paths in self.parts.items()]}
+        temporary = self.folder / "manifest.json.tmp"
+        temporary.write_text(json.dumps(manifest))
+        temporary.replace(self.folder / "manifest.json")
+        return self.folder / "manifest.json"
+
+    @classmethod
+    def open(cls, folder: str | Path) -> TrailBlocks:
+        """The store ``save`` wrote under ``folder``."""
+        folder = Path(folder)
+        manifest = json.loads((folder / "manifest.json").read_text())
+        with np.load(folder / "density.npz") as stored:
+            density = TrailDensity(cell_m=float(stored["cell_m"]),
+                                   counts={(int(i), int(j)): int(n) for (i, j), n in
+                                           zip(stored["cells"].tolist(), stored["counts"].tolist(), strict=True)})
+        parts = {(int(bx), int(by)): [folder / p for p in paths] for bx, by, paths in manifest["parts"]}
+        return cls(folder=folder, block_m=float(manifest["block_m"]), parts=parts,
+                   max_length_m=float(manifest["max_length_m"]), max_width_m=float(manifest["max_width_m"]),
+                   segments=int(manifest["segments"]), density=density)
 
     def radius(self, tiling: MapTiling) -> int:
         """Blocks around a tile's home block that can hold the start of a segment reaching the tile."""
