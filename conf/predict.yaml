@@ -16,7 +16,7 @@ stride_fraction: 0.5       # tile stride as a fraction of the tile size
 score_threshold: 0.3
 block_m: 240.0             # stitching block side (memory of one stitch)
 batch_size: 8
-trail_chunk_rows: 1000000  # trails.parquet is streamed in chunks of this many rows (memory)
+trail_chunk_rows: 200000   # trails.parquet is streamed in chunks of this many rows (about 1 KB each in memory)
 device: cpu                # cpu or cuda
 devices: 1                 # > 1: that many processes (GPUs with device=cuda), one region each, merged at the end
 progress: true

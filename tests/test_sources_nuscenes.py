@@ -180,3 +180,16 @@ def test_missing_scenes_skip_converts_the_scenes_that_are_there(tmp_path):
     NuScenesSource(root=str(root), version=VERSION, scenes="train", missing_scenes="skip").build(tmp_path / "out")
     recordings = {r for folder in find_datasets(tmp_path / "out") for r in read_dataset(folder).trails["recording"]}
     assert recordings == {"scene-0001", "scene-0002"}
+
+
+def test_parallel_scene_chunks_give_the_serial_dataset(tmp_path):
+    """Two forked workers over one-scene chunks write exactly what one process writes."""
+    root = write_nuscenes(tmp_path / "ns")
+    NuScenesSource(root=str(root), version=VERSION, lane_margin_m=1000.0).build(tmp_path / "serial")
+    NuScenesSource(root=str(root), version=VERSION, lane_margin_m=1000.0, workers=2,
+                   scenes_per_chunk=1).build(tmp_path / "parallel")
+    serial, parallel = find_datasets(tmp_path / "serial"), find_datasets(tmp_path / "parallel")
+    assert [p.name for p in serial] == [p.name for p in parallel] and serial
+    for a, b in zip(serial, parallel, strict=True):
+        assert (a / "trails.parquet").read_bytes() == (b / "trails.parquet").read_bytes()
+        assert (a / "lanes.geojson").read_bytes() == (b / "lanes.geojson").read_bytes()

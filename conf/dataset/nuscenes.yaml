@@ -10,6 +10,7 @@ splits:
     scenes: train
     keyframes_only: false
     lane_margin_m: 30.0
+    workers: 1
   val:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -17,3 +18,4 @@ splits:
     scenes: val
     keyframes_only: false
     lane_margin_m: 30.0
+    workers: 1

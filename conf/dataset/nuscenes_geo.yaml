@@ -12,6 +12,7 @@ splits:
     missing_scenes: ${...missing_scenes_policy}
     keyframes_only: false
     lane_margin_m: 30.0
+    workers: 1
   val:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -20,6 +21,7 @@ splits:
     missing_scenes: ${...missing_scenes_policy}
     keyframes_only: false
     lane_margin_m: 30.0
+    workers: 1
   test:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -28,3 +30,4 @@ splits:
     missing_scenes: ${...missing_scenes_policy}
     keyframes_only: false
     lane_margin_m: 30.0
+    workers: 1

@@ -11,6 +11,7 @@ splits:
         scenes: geo_train
         missing_scenes: skip       # official test scenes of the geo split are not in v1.0-trainval
         lane_margin_m: 30.0
+        workers: 1
       nuplan:
         _target_: trailtr_pl.sources.nuplan.NuPlanSource
         root: ${paths.data_root}/nuplan
@@ -24,6 +25,7 @@ splits:
     scenes: geo_val
     missing_scenes: skip       # official test scenes of the geo split are not in v1.0-trainval
     lane_margin_m: 30.0
+    workers: 1
   test:
     _target_: trailtr_pl.sources.nuscenes.NuScenesSource
     root: ${paths.data_root}/nuscenes
@@ -31,3 +33,4 @@ splits:
     scenes: geo_test
     missing_scenes: skip       # official test scenes of the geo split are not in v1.0-trainval
     lane_margin_m: 30.0
+    workers: 1

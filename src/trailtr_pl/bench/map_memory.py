@@ -56,7 +56,7 @@ def main(argv: list[str]) -> None:
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench map_memory")
     parser.add_argument("--sizes", default="4,8,16", help="town sizes in blocks per side")
     parser.add_argument("--trails-per-block", type=int, default=20)
-    parser.add_argument("--chunk-rows", type=int, default=200_000)
+    parser.add_argument("--chunk-rows", type=int, default=50_000)
     parser.add_argument("--block-m", type=float, default=60.0,
                         help="stitching/bucketing block; a neighbourhood is 3 x 3 blocks, so towns several "
                              "neighbourhoods wide show whether memory follows the area")

@@ -12,7 +12,6 @@ Coordinates are the map frame minus ``origin`` (the rounded mean trail position)
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from trailtr_pl.format import DatasetMeta
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, require_dir
 from trailtr_pl.sources.nuscenes_map import read_expansion_lanes
 from trailtr_pl.sources.nuscenes_tables import lookup, read_table
+from trailtr_pl.sources.parallel import iter_recordings
 from trailtr_pl.sources.rotations import quaternion_to_yaw
 from trailtr_pl.sources.streamed_location import StreamedLocation
 from trailtr_pl.sources.trail_table import concat_trails, trails_frame
@@ -156,32 +156,49 @@ def _ego_trails(tables: _Tables, samples: pd.DataFrame, *, keyframes_only: bool)
     )
 
 
-def iter_nuscenes_trails(version_dir: Path, *, scenes: list[str] | None = None, keyframes_only: bool = False,
-                         missing_scenes: str = "error", scenes_per_chunk: int = 20) -> Iterator[tuple[str, pd.DataFrame]]:
-    """(location, trails in the map frame) for chunks of ``scenes_per_chunk`` chosen scenes (all when None).
+class NuScenesRelease:
+    """The chosen scenes of one release, with its tables in memory, converted chunk by chunk of scenes."""
 
-    Chunks come location by location, each location's scenes in trail-id order (ids are
-    ``<scene>:<instance>``), so they can be appended to the location's file as they come. Only the
-    release's tables and one chunk's trails are in memory. ``missing_scenes``: ``error`` (default) or
-    ``skip`` for requested scenes that this release lacks.
-    """
-    if missing_scenes not in ("error", "skip"):
-        raise ValueError(f"missing_scenes must be 'error' or 'skip', got {missing_scenes!r}")
-    tables = _Tables(Path(version_dir))
-    chosen = _chosen_scenes(tables, scenes, missing_scenes)
-    samples = tables("sample")
-    samples = samples[samples["scene_token"].isin(chosen["token"])]
-    by_token = chosen.set_index("token")
-    samples = samples.assign(scene=samples["scene_token"].map(by_token["name"]))
-    samples["start_us"] = samples.groupby("scene_token")["timestamp"].transform("min")
-    samples["t"] = (samples["timestamp"] - samples["start_us"]) * 1e-6
-    samples = samples.set_index("token")
-    for location in sorted(set(chosen["location"])):
-        names = sorted(chosen.loc[chosen["location"] == location, "name"], key=lambda name: name + ":")
-        for start in range(0, len(names), scenes_per_chunk):
-            part = samples[samples["scene"].isin(names[start:start + scenes_per_chunk])]
-            yield location, concat_trails([_object_trails(tables, part),
-                                           _ego_trails(tables, part, keyframes_only=keyframes_only)])
+    def __init__(self, version_dir: Path, *, scenes: list[str] | None = None, keyframes_only: bool = False,
+                 missing_scenes: str = "error") -> None:
+        if missing_scenes not in ("error", "skip"):
+            raise ValueError(f"missing_scenes must be 'error' or 'skip', got {missing_scenes!r}")
+        self.tables = _Tables(Path(version_dir))
+        self.keyframes_only = keyframes_only
+        self.scenes = _chosen_scenes(self.tables, scenes, missing_scenes)
+        samples = self.tables("sample")
+        samples = samples[samples["scene_token"].isin(self.scenes["token"])]
+        by_token = self.scenes.set_index("token")
+        samples = samples.assign(scene=samples["scene_token"].map(by_token["name"]))
+        samples["start_us"] = samples.groupby("scene_token")["timestamp"].transform("min")
+        samples["t"] = (samples["timestamp"] - samples["start_us"]) * 1e-6
+        self.samples = samples.set_index("token")
+
+    def chunks(self, scenes_per_chunk: int) -> list[tuple[str, list[str]]]:
+        """(location, scene names) chunks, location by location, each location's scenes in trail-id order
+        (ids are ``<scene>:<instance>``), so they can be appended to the location's file as they come."""
+        out = []
+        for location in sorted(set(self.scenes["location"])):
+            names = sorted(self.scenes.loc[self.scenes["location"] == location, "name"], key=lambda n: n + ":")
+            out += [(location, names[k:k + scenes_per_chunk]) for k in range(0, len(names), scenes_per_chunk)]
+        return out
+
+    def trails(self, chunk: tuple[str, list[str]]) -> tuple[str, pd.DataFrame]:
+        """(location, trails in the map frame) of one chunk."""
+        location, names = chunk
+        part = self.samples[self.samples["scene"].isin(names)]
+        return location, concat_trails([_object_trails(self.tables, part),
+                                        _ego_trails(self.tables, part, keyframes_only=self.keyframes_only)])
+
+
+# Worker processes are forked after this is set, so they share the parent's tables instead of reading
+# (and holding) their own copy.
+_FORKED_RELEASE: NuScenesRelease | None = None
+
+
+def _forked_chunk_trails(chunk: tuple[str, list[str]]) -> tuple[str, pd.DataFrame]:
+    assert _FORKED_RELEASE is not None
+    return _FORKED_RELEASE.trails(chunk)
 
 
 def nuscenes_meta(location: str, origin: tuple[float, float], scenes: int) -> DatasetMeta:
@@ -199,14 +216,15 @@ class NuScenesSource:
     ``mini_val``: the devkit's scene lists), the geographic split (``geo_train``/``geo_val``/``geo_test``),
     a list of scene names, or a text file of them (see ``scene_list``).
 
-    Scenes are converted ``scenes_per_chunk`` at a time and streamed into the location's dataset, so
-    the trails never sit in memory whole. The release's JSON tables do (every scene needs them, and
-    JSON cannot be read by record); there is no worker pool, as each worker would need its own copy.
+    Scenes are converted ``scenes_per_chunk`` at a time (``workers`` chunks in parallel, in forked
+    processes that share the parent's tables) and streamed into the location's dataset, so the trails
+    never sit in memory whole. The release's JSON tables do: every scene needs them, and JSON cannot be
+    read record by record.
     """
 
     def __init__(self, *, root: str, version: str = "v1.0-trainval", scenes: list[str] | str | None = None,
                  keyframes_only: bool = False, lane_margin_m: float = 30.0, scenes_per_chunk: int = 20,
-                 missing_scenes: str = "error") -> None:
+                 workers: int = 1, missing_scenes: str = "error") -> None:
         self.root = Path(root)
         self.missing_scenes = missing_scenes
         self.version = version
@@ -214,6 +232,7 @@ class NuScenesSource:
         self.keyframes_only = bool(keyframes_only)
         self.lane_margin_m = float(lane_margin_m)
         self.scenes_per_chunk = int(scenes_per_chunk)
+        self.workers = int(workers)
 
     def build(self, out_dir: Path) -> None:
         """Convert chunk by chunk of scenes, streaming each location into its dataset folder."""
@@ -221,8 +240,16 @@ class NuScenesSource:
         version_dir = require_dir(root / self.version, dataset=f"nuScenes {self.version}", layout=NUSCENES_LAYOUT)
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        chunks = iter_nuscenes_trails(version_dir, scenes=scene_list(self.scenes), keyframes_only=self.keyframes_only,
-                                      missing_scenes=self.missing_scenes, scenes_per_chunk=self.scenes_per_chunk)
+        global _FORKED_RELEASE
+        release = NuScenesRelease(version_dir, scenes=scene_list(self.scenes), keyframes_only=self.keyframes_only,
+                                  missing_scenes=self.missing_scenes)
+        plan = release.chunks(self.scenes_per_chunk)
+        if self.workers > 1:
+            _FORKED_RELEASE = release
+            chunks = iter_recordings(_forked_chunk_trails, plan, workers=self.workers, label="nuscenes scene chunks",
+                                     mp_context="fork")
+        else:
+            chunks = iter_recordings(release.trails, plan, label="nuscenes scene chunks")
         with tempfile.TemporaryDirectory(prefix=".nuscenes-", dir=out_dir) as scratch:
             location, stream = None, None
             for chunk_location, trails in chunks:
@@ -237,6 +264,7 @@ class NuScenesSource:
                 stream.append(trails, source=f"{version_dir} ({location})")
             if stream is not None:
                 self._finish(stream, location, root, out_dir)
+        _FORKED_RELEASE = None
 
     def _finish(self, stream: StreamedLocation, location: str, root: Path, out_dir: Path) -> None:
         map_path = root / "maps" / "expansion" / f"{location}.json"

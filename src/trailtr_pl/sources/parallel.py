@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import sys
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
@@ -42,12 +43,14 @@ def map_recordings(
 
 
 def iter_recordings(
-    convert: Callable[[Item], Result], items: Sequence[Item], *, workers: int = 1, label: str = "converting"
+    convert: Callable[[Item], Result], items: Sequence[Item], *, workers: int = 1, label: str = "converting",
+    mp_context: str | None = None,
 ) -> Iterator[Result]:
     """``convert`` applied to every item, yielded in input order as soon as each is ready.
 
     Unlike ``map_recordings`` the results are not collected: the caller writes each one out, and at most
     ``2 * workers`` converted recordings wait in memory, so a whole release streams through.
+    ``mp_context="fork"`` lets workers share data the parent loaded before the pool starts.
     """
     total = len(items)
 
@@ -60,7 +63,8 @@ def iter_recordings(
             yield convert(item)
             report(done)
         return
-    with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
+    context = multiprocessing.get_context(mp_context) if mp_context else None
+    with ProcessPoolExecutor(max_workers=min(workers, total), mp_context=context) as pool:
         pending: deque = deque()
         upcoming = iter(items)
         for item in upcoming:
