@@ -116,3 +116,20 @@ def test_neighbourhood_radius_covers_long_segments(blocked) -> None:
     assert blocks.radius(tiling) >= 1
     wide = MapTiling(width_m=200.0, height_m=30.0, resolution_m=0.5, block_m=120.0)
     assert blocks.radius(wide) >= 2  # half of a 200 m tile alone spans more than one 60 m block
+
+
+def test_hashes_agree_when_far_segments_are_long_and_wide(tmp_path: Path) -> None:
+    """The whole-table index reaches further than a neighbourhood's (a long, wide truck elsewhere); the
+    content hash must not depend on that reach."""
+    meta, trails, _ = road_grid_dataset(np.random.default_rng(5), blocks=2, trails=30)
+    xs = np.arange(1000.0, 1400.0, 45.0)
+    truck = make_trails(trail_id="zz-truck", t=np.arange(len(xs)) * 4.5, x=xs, y=0.0, width=4.0, speed=10.0)
+    narrow = trails.assign(width=np.float32(1.0))  # a neighbourhood of narrow vehicles has a short reach
+    folder = write_dataset(tmp_path / "d", meta, pd.concat([narrow, truck], ignore_index=True))
+    tiling = MapTiling(width_m=60.0, height_m=30.0, resolution_m=0.3, block_m=120.0)
+    blocks = bucket_segments(folder / "trails.parquet", tmp_path / "s", block_m=120.0, progress=False)
+    dataset = read_dataset(folder)
+    dataset.lanes = None
+    prepared = prepare_trails(dataset)
+    assert prepared.index.reach > 20  # the truck's 45 m segments set the whole table's reach
+    assert blocks.tile_hashes(tiling) == plan_hashes(prepared.segments, prepared.index, tiling)

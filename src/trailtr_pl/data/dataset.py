@@ -88,12 +88,17 @@ class SegmentIndex:
         half_length = np.hypot(*(segments.end - segments.start).T) / 2
         self.reach = float((half_length + segments.width / 2).max(initial=0.0)) + 1.0
 
-    def query(self, tile: Tile) -> np.ndarray:
-        """Sorted indices of the segments whose midpoints lie within ``reach`` of the tile's bounding box."""
+    def query(self, tile: Tile, pad_m: float = 0.0) -> np.ndarray:
+        """Sorted indices of the segments whose midpoints lie within ``reach + pad_m`` of the tile's bounding box.
+
+        Every segment whose footprint touches the tile is included; with ``pad_m``, also every segment
+        passing within ``pad_m`` of it (whatever the widths of the other indexed segments).
+        """
         corners = tile.tile_to_world(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
                                      * np.array([tile.width_m / 2, tile.height_m / 2]))
-        lo = np.floor((corners.min(axis=0) - self.reach - self.origin) / self.bucket_m).astype(np.int64)
-        hi = np.floor((corners.max(axis=0) + self.reach - self.origin) / self.bucket_m).astype(np.int64)
+        reach = self.reach + pad_m
+        lo = np.floor((corners.min(axis=0) - reach - self.origin) / self.bucket_m).astype(np.int64)
+        hi = np.floor((corners.max(axis=0) + reach - self.origin) / self.bucket_m).astype(np.int64)
         x0, x1 = max(lo[0], 0), min(hi[0], self.nx - 1)
         y0, y1 = max(lo[1], 0), min(hi[1], self.ny - 1)
         if x0 > x1 or y0 > y1:

@@ -50,6 +50,7 @@ from trailtr_pl.mapping.store import (
     write_json,
 )
 from trailtr_pl.mapping.tiling import (
+    HASH_PAD_M,
     Block,
     MapTiling,
     block_inputs,
@@ -83,7 +84,7 @@ def plan_hashes(segments: Segments, index: Any, tiling: MapTiling) -> dict[str, 
     out = {}
     for key in keys:
         tile = tiling.tile(key)
-        out[key] = tile_content_hash(segments.take(index.query(tile)), tile)
+        out[key] = tile_content_hash(segments.take(index.query(tile, pad_m=HASH_PAD_M)), tile)
     return out
 
 

@@ -23,6 +23,8 @@ from trailtr_pl.data.raster import Segments
 from trailtr_pl.data.tiles import Tile
 
 Block = tuple[int, int]
+# Segments passing this close to a tile are part of its content hash (footprint half width plus smoothing).
+HASH_PAD_M = 3.0
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,7 @@ def region_blocks(blocks: Sequence[Block], region: int, regions: int) -> list[Bl
     return [b for b in blocks if b[0] in mine]
 
 
-def tile_content_hash(segments: Segments, tile: Tile, *, pad_m: float = 3.0) -> str:
+def tile_content_hash(segments: Segments, tile: Tile, *, pad_m: float = HASH_PAD_M) -> str:
     """SHA-1 of the trail segments that can reach the tile's grid (order-independent).
 
     A segment counts when it passes within ``pad_m`` of the tile rectangle (footprint half width and

@@ -27,10 +27,16 @@ import numpy as np
 from trailtr_pl.data.dataset import SegmentIndex
 from trailtr_pl.data.raster import Segments, segments_from_trails
 from trailtr_pl.format import derive_motion, iter_trails
-from trailtr_pl.mapping.tiling import Block, MapTiling, lattice_keys, tile_content_hash, tiles_by_block
+from trailtr_pl.mapping.tiling import (
+    HASH_PAD_M,
+    Block,
+    MapTiling,
+    lattice_keys,
+    tile_content_hash,
+    tiles_by_block,
+)
 
 _FIELDS = ("start", "end", "yaw", "speed", "width", "order")
-HASH_PAD_M = 3.0  # tile_content_hash's default pad: segments that close to a tile change its hash
 
 
 @dataclass
@@ -145,7 +151,7 @@ class TrailBlocks:
             segments, index = self.neighbourhood(block, radius)
             for key in block_keys:
                 tile = tiling.tile(key)
-                hashes[key] = tile_content_hash(segments.take(index.query(tile)), tile)
+                hashes[key] = tile_content_hash(segments.take(index.query(tile, pad_m=HASH_PAD_M)), tile)
         return dict(sorted(hashes.items(), key=lambda kv: tuple(int(v) for v in kv[0].split("_"))[::-1]))
 
 
