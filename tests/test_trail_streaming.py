@@ -133,3 +133,21 @@ def test_hashes_agree_when_far_segments_are_long_and_wide(tmp_path: Path) -> Non
     prepared = prepare_trails(dataset)
     assert prepared.index.reach > 20  # the truck's 45 m segments set the whole table's reach
     assert blocks.tile_hashes(tiling) == plan_hashes(prepared.segments, prepared.index, tiling)
+
+
+def test_density_coarsens_instead_of_growing() -> None:
+    from trailtr_pl.mapping.trail_blocks import TrailDensity
+
+    rng = np.random.default_rng(0)
+    points = rng.uniform(0, 1000, (20_000, 2))
+    fine, capped = TrailDensity(cell_m=5.0), TrailDensity(cell_m=5.0, max_cells=1_000)
+    for chunk in np.array_split(points, 7):
+        fine.add(chunk)
+        capped.add(chunk)
+    assert fine.counts.sum() == capped.counts.sum() == len(points)
+    assert len(capped.cells) <= 1_000 and capped.cell_m in (40.0, 80.0)
+    # Re-binning equals binning at the coarse size directly.
+    direct = TrailDensity(cell_m=capped.cell_m, max_cells=10**9)
+    direct.add(points)
+    np.testing.assert_array_equal(direct.cells, capped.cells)
+    np.testing.assert_array_equal(direct.counts, capped.counts)

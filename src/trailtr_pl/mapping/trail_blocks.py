@@ -41,22 +41,32 @@ _FIELDS = ("start", "end", "yaw", "speed", "width", "order")
 
 @dataclass
 class TrailDensity:
-    """Histogram of segment start points on a fixed grid (for the map PNG), accumulated chunk by chunk."""
+    """Histogram of segment start points for the map PNG, accumulated chunk by chunk.
+
+    Cells start at ``cell_m``; whenever more than ``max_cells`` are occupied the cell side doubles (the
+    counts are re-binned), so memory stays bounded for any area. The PNG has at most a few thousand
+    pixels a side anyway.
+    """
 
     cell_m: float = 5.0
-    counts: dict[tuple[int, int], int] = field(default_factory=dict)
+    max_cells: int = 2_000_000
+    cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))  # (K, 2) cell indices
+    counts: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (K,)
 
     def add(self, xy: np.ndarray) -> None:
-        cells, hits = np.unique(np.floor(xy / self.cell_m).astype(np.int64), axis=0, return_counts=True)
-        for (i, j), n in zip(cells.tolist(), hits.tolist(), strict=True):
-            self.counts[(i, j)] = self.counts.get((i, j), 0) + n
+        cells = np.floor(np.asarray(xy, dtype=np.float64).reshape(-1, 2) / self.cell_m).astype(np.int64)
+        self._merge(np.concatenate([self.cells, cells]), np.r_[self.counts, np.ones(len(cells), dtype=np.int64)])
+        while len(self.cells) > self.max_cells:
+            self.cell_m *= 2
+            self._merge(np.floor_divide(self.cells, 2), self.counts)
+
+    def _merge(self, cells: np.ndarray, counts: np.ndarray) -> None:
+        self.cells, inverse = np.unique(cells.reshape(-1, 2), axis=0, return_inverse=True)
+        self.counts = np.bincount(inverse.reshape(-1), weights=counts, minlength=len(self.cells)).astype(np.int64)
 
     def points(self) -> tuple[np.ndarray, np.ndarray]:
         """(K, 2) cell centres and (K,) counts, to draw as a weighted histogram."""
-        if not self.counts:
-            return np.zeros((0, 2)), np.zeros(0)
-        cells = np.array(list(self.counts), dtype=np.float64)
-        return (cells + 0.5) * self.cell_m, np.array(list(self.counts.values()), dtype=np.float64)
+        return (self.cells + 0.5) * self.cell_m, self.counts.astype(np.float64)
 
 
 @dataclass
@@ -75,9 +85,8 @@ class TrailBlocks:
 
     def save(self) -> Path:
         """Write ``manifest.json`` (and the density) so other processes can ``open`` the folder."""
-        centres, counts = self.density.points()
-        np.savez(self.folder / "density.npz", cells=np.floor(centres / self.density.cell_m).astype(np.int64),
-                 counts=counts.astype(np.int64), cell_m=self.density.cell_m)
+        np.savez(self.folder / "density.npz", cells=self.density.cells, counts=self.density.counts,
+                 cell_m=self.density.cell_m)
         manifest = {"block_m": self.block_m, "max_length_m": self.max_length_m, "max_width_m": self.max_width_m,
                     "segments": self.segments,
                     "parts": [[bx, by, [str(p.relative_to(self.folder)) for p in paths]]
@@ -93,9 +102,7 @@ class TrailBlocks:
         folder = Path(folder)
         manifest = json.loads((folder / "manifest.json").read_text())
         with np.load(folder / "density.npz") as stored:
-            density = TrailDensity(cell_m=float(stored["cell_m"]),
-                                   counts={(int(i), int(j)): int(n) for (i, j), n in
-                                           zip(stored["cells"].tolist(), stored["counts"].tolist(), strict=True)})
+            density = TrailDensity(cell_m=float(stored["cell_m"]), cells=stored["cells"], counts=stored["counts"])
         parts = {(int(bx), int(by)): [folder / p for p in paths] for bx, by, paths in manifest["parts"]}
         return cls(folder=folder, block_m=float(manifest["block_m"]), parts=parts,
                    max_length_m=float(manifest["max_length_m"]), max_width_m=float(manifest["max_width_m"]),
