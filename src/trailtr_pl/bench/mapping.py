@@ -81,11 +81,43 @@ def main(argv: list[str]) -> None:
                                previous=out, progress=False)
             update_s = time.perf_counter() - started
         per_tile = full["infer_s"] / max(full["tiles"], 1)
+        tiles_run = full["tiles"] + update["tiles_inferred"]
+        render_ms = predictor.render_s / tiles_run * 1000
+        net_ms = predictor.net_s / tiles_run * 1000
         stitch_per_km2 = full["stitch_s"] / area
         city_tiles = 100.0 / settings.tiling.tile_area_km2()
+        flops = _flops_per_tile(net, predictor, settings.tiling, next(iter(hashes)), args.device)
         print(f"{name:>14}: full {full['total_s']:.1f} s ({area / full['total_s'] * 60:.3f} km2/min; "
-              f"{per_tile * 1000:.1f} ms/tile incl. rendering; stitch {full['stitch_s']:.2f} s), "
-              f"{full['lanes']} lanes {full['lane_km']:.2f} km; update of {update['tiles_inferred']} tile: "
-              f"{update_s:.2f} s ({update['blocks_restitched']}/{update['blocks']} blocks restitched)")
+              f"{per_tile * 1000:.1f} ms/tile = {render_ms:.1f} ms rendering the grid + {net_ms:.1f} ms network on "
+              f"{args.device}; stitch {full['stitch_s']:.2f} s), {full['lanes']} lanes {full['lane_km']:.2f} km; "
+              f"update of {update['tiles_inferred']} tile: {update_s:.2f} s "
+              f"({update['blocks_restitched']}/{update['blocks']} blocks restitched)")
         print(f"{'':>14}  100 km2 = {city_tiles:.0f} tiles: {city_tiles * per_tile / 3600:.2f} h inference at the "
               f"measured per-tile time + {100 * stitch_per_km2 / 3600:.2f} h stitching")
+        if flops:
+            # One GPU: the network part scales with its speed; rendering and stitching stay on the CPU cores.
+            gpu_s = city_tiles * flops / (GPU_TFLOPS * 1e12 * GPU_UTILISATION)
+            print(f"{'':>14}  one GPU (estimate, not measured): network {flops / 1e9:.2f} GFLOP/tile -> "
+                  f"{gpu_s / 60:.1f} min at {GPU_UTILISATION:.0%} of {GPU_TFLOPS:.0f} TFLOP/s; the CPU parts "
+                  f"(rendering {city_tiles * render_ms / 3.6e6:.2f} h + stitching {100 * stitch_per_km2 / 3600:.2f} h "
+                  f"on one core) then dominate and split over cores and regions")
+
+
+# The estimate for a GPU that was not available: H100 dense FP32 (no tensor cores) is 67 TFLOP/s; small
+# batches of a small network reach a fraction of it.
+GPU_TFLOPS = 67.0
+GPU_UTILISATION = 0.1
+
+
+def _flops_per_tile(net: torch.nn.Module, predictor: TilePredictor, tiling: MapTiling, key: str,
+                    device: str) -> float:
+    """Forward FLOPs of one tile (matmuls and convolutions, via torch's FLOP counter); 0 for non-networks."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    if not any(True for _ in net.parameters()):
+        return 0.0
+    grid = torch.from_numpy(predictor.render(tiling.tile(key)))[None].to(device)
+    counter = FlopCounterMode(display=False)
+    with counter, torch.no_grad():
+        net(grid)
+    return float(counter.get_total_flops())

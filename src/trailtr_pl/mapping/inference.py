@@ -6,6 +6,7 @@ extra ``valid`` mask drops its padding slots).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import asdict
 
@@ -36,6 +37,8 @@ class TilePredictor:
                  device: torch.device | str = "cpu") -> None:
         self.net, self.segments, self.index, self.raster = net, segments, index, raster
         self.device = torch.device(device)
+        self.render_s = 0.0  # time spent rasterising grids (CPU) and in the network (device), for benchmarks
+        self.net_s = 0.0
 
     def render(self, tile: Tile) -> np.ndarray:
         """(C, H, W) float32 trail grid of one tile."""
@@ -46,8 +49,14 @@ class TilePredictor:
     def __call__(self, tiles: Sequence[Tile]) -> list[TilePrediction]:
         if not tiles:
             return []
+        started = time.perf_counter()
         grids = torch.from_numpy(np.stack([self.render(tile) for tile in tiles])).to(self.device)
+        rendered = time.perf_counter()
         outputs = self.net(grids)
+        if self.device.type == "cuda":
+            torch.cuda.synchronize(self.device)
+        self.render_s += rendered - started
+        self.net_s += time.perf_counter() - rendered
         size = (tiles[0].width_m, tiles[0].height_m)
         per_tile = predictions_in_metres({k: v for k, v in outputs.items() if k != "aux_outputs"}, size)
         out = []
@@ -68,6 +77,8 @@ class BlockedTilePredictor:
                  device: torch.device | str = "cpu") -> None:
         self.net, self.blocks, self.tiling, self.raster, self.device = net, blocks, tiling, raster, device
         self.radius = blocks.radius(tiling)
+        self.render_s = 0.0
+        self.net_s = 0.0
 
     def __call__(self, tiles: Sequence[Tile]) -> list[TilePrediction]:
         out: list[TilePrediction | None] = [None] * len(tiles)
@@ -80,4 +91,6 @@ class BlockedTilePredictor:
                                       device=self.device)
             for position, prediction in zip(positions, predictor([tiles[p] for p in positions]), strict=True):
                 out[position] = prediction
+            self.render_s += predictor.render_s
+            self.net_s += predictor.net_s
         return out  # type: ignore[return-value]
