@@ -95,6 +95,8 @@ def test_two_processes_give_the_one_process_map(tmp_path: Path) -> None:
     GlobalHydra.instance().clear()
     one, two = read_lanes(tmp_path / "one" / "lanes.geojson"), read_lanes(tmp_path / "two" / "lanes.geojson")
     assert merged["devices"] == 2 and merged["blocks"] == single["blocks"] >= 2 and len(one) > 0
+    assert merged["tiles_inferred"] >= single["tiles_inferred"] == single["tiles"]  # regions infer halo tiles too
+    assert json.loads((tmp_path / "two" / "summary.json").read_text())["tiles_inferred"] == merged["tiles_inferred"]
     assert [lane.id for lane in two] == [lane.id for lane in one]
     for a, b in zip(two, one, strict=True):
         assert a.successors == b.successors and np.allclose(a.points, b.points, atol=1e-6)

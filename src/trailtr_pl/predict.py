@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -158,9 +159,11 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
     from omegaconf import OmegaConf
 
     from trailtr_pl.mapping.render import render_map
+    from trailtr_pl.mapping.store import write_json
     from trailtr_pl.mapping.trail_blocks import TrailBlocks, bucket_segments
     from trailtr_pl.prepare import prepare_from_config
 
+    started = time.perf_counter()
     cfg = OmegaConf.create(config)
     rank, world = fabric.global_rank, fabric.world_size
     progress = bool(cfg.progress) and rank == 0
@@ -194,7 +197,15 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
                 [work / f"map-{k}" / f"region-{r}" for r in range(world)], out, settings=settings,
                 render=lambda lanes, path, xy=centres, w=counts, c=blocks.density.cell_m: render_map(
                     lanes, xy, path, weights=w, cell_m=c))
-            summary["devices"] = world
+            # The merge itself infers nothing; report what the regions did (in parallel: the slowest one).
+            regions = [json.loads((work / f"map-{k}" / f"region-{r}" / "summary.json").read_text())
+                       for r in range(world)]
+            summary.update(devices=world, tiles_inferred=sum(r["tiles_inferred"] for r in regions),
+                           blocks_restitched=sum(r["blocks_restitched"] for r in regions),
+                           infer_s=max(r["infer_s"] for r in regions), stitch_s=max(r["stitch_s"] for r in regions),
+                           merge_s=summary["total_s"], total_s=round(time.perf_counter() - started, 3))
+            write_json(out / ".summary.json.tmp", summary)
+            (out / ".summary.json.tmp").replace(out / "summary.json")
             print(f"[predict] {out.name}: {json.dumps(summary)} -> {out} ({world} processes)")
             summaries.append(summary)
         shutil.rmtree(work, ignore_errors=True)
