@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,27 +34,14 @@ def write_dataset(path: str | Path, meta: DatasetMeta, trails: pd.DataFrame,
 
     Rows are stably sorted by (trail_id, t) first. Files go into a hidden sibling ``.<name>.tmp-<hex>``
     that is renamed into place only when complete (``trailtr_pl.atomic``), so a crash leaves either the
-    previous folder or the new one, never a half-written one. An existing dataset folder (one holding meta.json) is replaced;
-    an existing non-empty folder that is not a dataset is refused, to never delete unrelated files.
+    previous folder or the new one, never a half-written one. An existing dataset folder (one holding
+    meta.json) is replaced; an existing non-empty folder that is not a dataset is refused, to never
+    delete unrelated files.
     """
     path = Path(path)
-    validate_meta(meta, str(path / META_FILE))
     canonical = sort_trails(coerce_trails(trails, str(path / TRAILS_FILE)))
     validate_trails(canonical, str(path / TRAILS_FILE))
-    if lanes is not None:
-        lanes = list(lanes)
-        validate_lanes(lanes, str(path / LANES_FILE))
-    if path.exists() and not (path / META_FILE).is_file() and (not path.is_dir() or any(path.iterdir())):
-        raise FileExistsError(f"{path}: exists and is not a trail dataset folder; refusing to replace it")
-
-    with atomic_directory(path, replace=True) as staging:
-        write_trails(canonical, staging / TRAILS_FILE)
-        if lanes is not None:
-            _write_bytes(staging / LANES_FILE, encode_lanes(lanes))
-        # meta.json last: its presence is what makes a folder count as a dataset.
-        _write_bytes(staging / META_FILE, encode_meta(meta))
-        _fsync(staging / TRAILS_FILE)
-    return path
+    return _write_folder(path, meta, lanes, lambda target: write_trails(canonical, target))
 
 
 def write_dataset_chunks(path: str | Path, meta: DatasetMeta, trail_chunks: Iterable[pd.DataFrame],
@@ -66,6 +53,17 @@ def write_dataset_chunks(path: str | Path, meta: DatasetMeta, trail_chunks: Iter
     ``write_dataset``: on any error the previous folder stays as it was.
     """
     path = Path(path)
+
+    def write(target: Path) -> None:
+        with TrailsWriter(target) as writer:
+            for chunk in trail_chunks:
+                writer.append(chunk, source=str(path / TRAILS_FILE))
+
+    return _write_folder(path, meta, lanes, write)
+
+
+def _write_folder(path: Path, meta: DatasetMeta, lanes: Sequence[Lane] | None,
+                  write_trails_file: Callable[[Path], None]) -> Path:
     validate_meta(meta, str(path / META_FILE))
     if lanes is not None:
         lanes = list(lanes)
@@ -73,11 +71,10 @@ def write_dataset_chunks(path: str | Path, meta: DatasetMeta, trail_chunks: Iter
     if path.exists() and not (path / META_FILE).is_file() and (not path.is_dir() or any(path.iterdir())):
         raise FileExistsError(f"{path}: exists and is not a trail dataset folder; refusing to replace it")
     with atomic_directory(path, replace=True) as staging:
-        with TrailsWriter(staging / TRAILS_FILE) as writer:
-            for chunk in trail_chunks:
-                writer.append(chunk, source=str(path / TRAILS_FILE))
+        write_trails_file(staging / TRAILS_FILE)
         if lanes is not None:
             _write_bytes(staging / LANES_FILE, encode_lanes(lanes))
+        # meta.json last: its presence is what makes a folder count as a dataset.
         _write_bytes(staging / META_FILE, encode_meta(meta))
         _fsync(staging / TRAILS_FILE)
     return path
