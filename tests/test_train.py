@@ -11,6 +11,7 @@ import pytest
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
+from fixtures_nuplan import LOG as LOG_NAME
 from hydra_overrides import SMALL_TILE
 from trailtr_pl.config import CONF_DIR
 from trailtr_pl.train import train
@@ -133,6 +134,29 @@ def test_missing_nuplan_is_a_message_not_a_traceback(tmp_path):
     assert result.returncode == 2
     assert f"nuPlan raw data not found at {tmp_path / 'raw' / 'nuplan'}" in result.stderr
     assert "paths.data_root" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_nuplan_preset_trains_on_a_release_in_the_real_schema(tmp_path, compose_cfg):
+    """`dataset=nuplan bins=6` end to end on a fixture release: a devkit train log and a devkit val log."""
+    from fixtures_nuplan import write_db, write_nuplan
+    from trailtr_pl.sources.nuplan import shipped_logs
+
+    root = write_nuplan(tmp_path / "raw" / "nuplan")
+    val_log = shipped_logs("val")[0]
+    write_db(root / "nuplan-v1.1" / "splits" / "val" / f"{val_log}.db", log=val_log)
+    cfg = compose_cfg(["dataset=nuplan", "bins=6", f"paths.data_root={tmp_path / 'raw'}", "model=trailtr_small",
+                       "dataset.splits.val.missing_logs=skip", "dataset.splits.train.lane_margin_m=100",
+                       "dataset.splits.val.lane_margin_m=100", "++trainer.fast_dev_run=true", "logger=none",
+                       *SMALL_TILE])
+    metrics = train(cfg)
+    assert cfg.model.net.in_channels == 7 and 0.0 <= metrics["val/AP"] <= 1.0
+    cache = Path(cfg.paths.cache_dir)
+    [train_dir] = cache.glob("nuplan-train-*/us-ma-boston")
+    [val_dir] = cache.glob("nuplan-val-*/us-ma-boston")
+    from trailtr_pl.format import read_dataset
+
+    assert set(read_dataset(train_dir).trails["recording"]) == {LOG_NAME}
+    assert set(read_dataset(val_dir).trails["recording"]) == {val_log}
 
 
 def _sim_nodes(node, path: str = "dataset") -> list[str]:
