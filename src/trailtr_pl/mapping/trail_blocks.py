@@ -9,8 +9,8 @@ map is bit for bit the same.
 
 ``TrailBlocks.neighbourhood(block)`` returns the segments that can reach any tile whose centre lies in
 ``block``: those starting within ``radius`` blocks of it, where the radius covers half a tile, the
-longest segment, the widest footprint and the content-hash pad. A small cache keeps the neighbourhoods
-of the current block row, as blocks are visited row by row.
+longest segment, the widest footprint and the content-hash pad. A small cache keeps the last two
+neighbourhoods: each pass visits blocks in order and asks for one block's several times in a row.
 """
 
 from __future__ import annotations
@@ -191,8 +191,9 @@ def bucket_segments(trails_path: str | Path, folder: str | Path, *, block_m: flo
         density.add(segments.start)
         cells = np.floor(segments.start / block_m).astype(np.int64)
         blocks, inverse = np.unique(cells, axis=0, return_inverse=True)
-        for b, (bx, by) in enumerate(blocks.tolist()):
-            pick = np.flatnonzero(inverse.reshape(-1) == b)
+        by_block = np.argsort(inverse.reshape(-1), kind="stable")
+        splits = np.cumsum(np.bincount(inverse.reshape(-1), minlength=len(blocks)))[:-1]
+        for (bx, by), pick in zip(blocks.tolist(), np.split(by_block, splits), strict=True):
             path = folder / f"{bx}_{by}" / f"{chunk_number:06d}.npz"
             path.parent.mkdir(exist_ok=True)
             np.savez(path, start=segments.start[pick], end=segments.end[pick], yaw=segments.yaw[pick],
