@@ -110,7 +110,7 @@ def _out_and_update(cfg: Any, folder: Path, folders: int) -> tuple[Path, Path | 
 
 
 def _density_renderer(blocks: Any) -> Any:
-    """``render(lanes, png_path)`` drawing over the trail density (also saved beside the PNG for merging)."""
+    """``render(lanes, png_path)`` drawing the lanes over the bucketed trails' density."""
     from trailtr_pl.mapping.render import render_map
 
     centres, counts = blocks.density.points()
