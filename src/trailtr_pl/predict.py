@@ -180,7 +180,8 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
                             min_speed_mps=float(data.get("min_speed_mps", 1.0)),
                             rows_per_chunk=int(cfg.trail_chunk_rows), progress=progress).save()
     fabric.barrier()
-    folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]  # rank 0 has built them: a cache hit
+    if rank != 0:
+        folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]  # rank 0 has built them: a cache hit
     for k, folder in enumerate(folders):
         out, update = _out_and_update(cfg, folder, len(folders))
         blocks = TrailBlocks.open(work / f"segments-{k}")

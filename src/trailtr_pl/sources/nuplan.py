@@ -4,7 +4,8 @@ Layout: ``<root>/**/<log>.db`` and ``<root>/maps/<location>/<version>/map.gpkg``
 its ``log.map_version`` when that names a map folder, else its ``log.location`` (short names such as
 ``las_vegas`` are mapped to the map folder names). Lanes are cropped to ``lane_margin_m`` around the
 split's trails. Logs are converted one at a time (``workers`` in parallel) and streamed into their
-location's dataset (``StreamedLocation``), so memory does not grow with the number of logs. Coordinates are the map's UTM frame minus ``origin`` (the rounded mean trail position).
+location's dataset (``StreamedLocation``), so memory does not grow with the number of logs.
+Coordinates are the map's UTM frame minus ``origin`` (the rounded mean trail position).
 The original split: ``logs=val`` and ``logs=test`` are the devkit's log lists (shipped in
 ``sources/splits/nuplan_{val,test}.txt``), ``logs=train`` every log under the root that is in neither
 (the devkit's 13,180 train logs when the root holds the whole release). ``logs`` also takes a list
@@ -14,11 +15,11 @@ of names or a text file with one per line.
 from __future__ import annotations
 
 import tempfile
-from importlib import resources
 from pathlib import Path
 
 from trailtr_pl.format import DatasetMeta
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, require_dir
+from trailtr_pl.sources.name_lists import parse_names, shipped_names
 from trailtr_pl.sources.nuplan_db import read_log_info, read_nuplan_log
 from trailtr_pl.sources.nuplan_map import read_nuplan_lanes
 from trailtr_pl.sources.parallel import iter_recordings
@@ -41,13 +42,7 @@ TRAIN_LOGS = "train"  # every log in the root that is in no shipped list
 
 def shipped_logs(name: str) -> list[str]:
     """The devkit's ``val`` (1,381) or ``test`` (1,349) log names."""
-    text = resources.files("trailtr_pl.sources").joinpath(f"splits/nuplan_{name}.txt").read_text()
-    return _names(text)
-
-
-def _names(text: str) -> list[str]:
-    names = (line.split("#", 1)[0].strip() for line in text.splitlines())
-    return [name for name in names if name]
+    return shipped_names(f"nuplan_{name}.txt")
 
 
 def log_location(path: Path) -> str:
@@ -106,7 +101,7 @@ class NuPlanSource:
             if not listing.is_file():
                 raise RawDataNotFoundError(dataset="nuPlan log list", path=listing,
                                            layout=f"  one log name per line, or one of {[TRAIN_LOGS, *SHIPPED_LOG_LISTS]}")
-            names = _names(listing.read_text())
+            names = parse_names(listing.read_text())
         names = sorted(found) if names is None else list(names)
         absent = [name for name in names if name not in found]
         if absent and self.missing_logs == "skip" and len(absent) < len(names):

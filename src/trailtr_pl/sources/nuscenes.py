@@ -12,7 +12,6 @@ Coordinates are the map frame minus ``origin`` (the rounded mean trail position)
 from __future__ import annotations
 
 import tempfile
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ import pandas as pd
 
 from trailtr_pl.format import DatasetMeta
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, require_dir
+from trailtr_pl.sources.name_lists import parse_names, shipped_names
 from trailtr_pl.sources.nuscenes_map import read_expansion_lanes
 from trailtr_pl.sources.nuscenes_tables import lookup, read_table
 from trailtr_pl.sources.parallel import iter_recordings
@@ -58,15 +58,12 @@ def scene_list(scenes: list[str] | str | None) -> list[str] | None:
     if scenes is None or isinstance(scenes, list):
         return scenes
     if scenes in SHIPPED_SCENE_LISTS:
-        text = resources.files("trailtr_pl.sources").joinpath(f"splits/nuscenes_{scenes}.txt").read_text()
-    else:
-        path = Path(scenes).expanduser()
-        if not path.is_file():
-            raise RawDataNotFoundError(dataset="nuScenes scene list", path=path,
-                                       layout=f"  a text file with one scene name per line, or one of {SHIPPED_SCENE_LISTS}")
-        text = path.read_text()
-    names = (line.split("#", 1)[0].strip() for line in text.splitlines())
-    return [name for name in names if name]
+        return shipped_names(f"nuscenes_{scenes}.txt")
+    path = Path(scenes).expanduser()
+    if not path.is_file():
+        raise RawDataNotFoundError(dataset="nuScenes scene list", path=path,
+                                   layout=f"  a text file with one scene name per line, or one of {SHIPPED_SCENE_LISTS}")
+    return parse_names(path.read_text())
 
 
 class _Tables:

@@ -6,7 +6,7 @@ import multiprocessing
 import sys
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
 from typing import TypeVar
 
 Item = TypeVar("Item")
@@ -16,30 +16,13 @@ Result = TypeVar("Result")
 def map_recordings(
     convert: Callable[[Item], Result], items: Sequence[Item], *, workers: int = 1, label: str = "converting"
 ) -> list[Result]:
-    """``convert`` applied to every item, results in input order.
+    """``convert`` applied to every item, results in input order (``iter_recordings``, collected).
 
     With ``workers > 1`` the items are spread over a process pool; ``convert`` must then be a picklable
     module-level function. Only one recording's raw data is held per worker at a time, which bounds
     memory; a progress line on stderr counts finished recordings.
     """
-    total = len(items)
-    results: list[Result | None] = [None] * total
-
-    def report(done: int) -> None:
-        end = "\n" if done == total else "\r"
-        print(f"{label}: {done}/{total} recordings", end=end, file=sys.stderr, flush=True)
-
-    if workers <= 1 or total <= 1:
-        for done, item in enumerate(items, start=1):
-            results[done - 1] = convert(item)
-            report(done)
-        return results  # type: ignore[return-value]
-    with ProcessPoolExecutor(max_workers=min(workers, total)) as pool:
-        futures = {pool.submit(convert, item): index for index, item in enumerate(items)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            results[futures[future]] = future.result()
-            report(done)
-    return results  # type: ignore[return-value]
+    return list(iter_recordings(convert, items, workers=workers, label=label))
 
 
 def iter_recordings(
