@@ -48,3 +48,16 @@ def compose_cfg(tmp_path) -> Callable[..., DictConfig]:
 
     yield _compose
     GlobalHydra.instance().clear()
+
+
+@pytest.fixture()
+def staging_rename_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make the final rename of an atomic write's staging folder (``.<name>.tmp-<hex>``) fail."""
+    real_rename = Path.rename
+
+    def rename_failing_for_staging(self: Path, target: Path) -> Path:
+        if ".tmp-" in self.name:
+            raise OSError("rename refused")
+        return real_rename(self, target)
+
+    monkeypatch.setattr(Path, "rename", rename_failing_for_staging)

@@ -62,16 +62,8 @@ def test_failed_first_write_leaves_nothing(tmp_path: Path, error: BaseException)
     assert list(tmp_path.iterdir()) == []
 
 
-def test_failed_final_rename_restores_old_folder(old_folder: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_failed_final_rename_restores_old_folder(old_folder: Path, staging_rename_refused: None) -> None:
     before = _contents(old_folder)
-    real_rename = Path.rename
-
-    def rename_failing_for_staging(self: Path, target: Path) -> Path:
-        if ".tmp-" in self.name:
-            raise OSError("rename refused")
-        return real_rename(self, target)
-
-    monkeypatch.setattr(Path, "rename", rename_failing_for_staging)
     with pytest.raises(OSError, match="rename refused"):
         with atomic_directory(old_folder, replace=True) as staging:
             (staging / "a.txt").write_bytes(b"new a")

@@ -508,16 +508,8 @@ def test_failed_first_write_leaves_nothing_findable(tmp_path: Path, monkeypatch:
     assert find_datasets(tmp_path) == []
 
 
-def test_failed_swap_restores_previous_dataset(dataset_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_failed_swap_restores_previous_dataset(dataset_dir: Path, staging_rename_refused: None) -> None:
     before = (dataset_dir / "meta.json").read_bytes()
-    real_rename = Path.rename
-
-    def rename_failing_for_staging(self: Path, target: Path) -> Path:
-        if ".tmp-" in self.name:
-            raise OSError("rename refused")
-        return real_rename(self, target)
-
-    monkeypatch.setattr(Path, "rename", rename_failing_for_staging)
     with pytest.raises(OSError, match="rename refused"):
         write_dataset(dataset_dir, DatasetMeta(name="other"), sample_trails())
     assert (dataset_dir / "meta.json").read_bytes() == before
