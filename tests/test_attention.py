@@ -2,8 +2,15 @@ from __future__ import annotations
 
 import pytest
 import torch
+from torch import nn
 
-from trailtr_pl.model.attention import MultiScaleDeformableAttention, deformable_sample
+from trailtr_pl.model.attention import (
+    MultiScaleDeformableAttention,
+    deformable_sample,
+    sampling_frames,
+    stretched_frames,
+)
+from trailtr_pl.model.backbone import Backbone
 
 H, W = 8, 16
 ROW, COL = 2, 11  # hot pixel, deliberately off-centre and with H != W to catch swapped axes
@@ -24,7 +31,7 @@ def uv_grid() -> torch.Tensor:
 
 def test_sample_peaks_at_hot_pixel_centre():
     uv = uv_grid()
-    locations = uv[None, :, None, None, None, :]  # (1, n, heads, L, P, 2)
+    locations = 2 * uv[None, :, None, None, None, :] - 1  # (1, n, heads, L, P, 2) grid_sample coordinates
     weights = torch.ones(1, len(uv), 1, 1, 1)
     sampled = deformable_sample([hot_map()], locations, weights)  # (1, n, 4)
     best = uv[sampled[0, :, 0].argmax()]
@@ -32,7 +39,7 @@ def test_sample_peaks_at_hot_pixel_centre():
     assert sampled.max().item() == pytest.approx(1.0)  # exactly at a pixel centre: no bilinear blur
     # Half a pixel to the right the value is shared half-half with the empty neighbour.
     half = torch.tensor([(COL + 1.0) / W, (ROW + 0.5) / H])
-    out = deformable_sample([hot_map()], half.view(1, 1, 1, 1, 1, 2), torch.ones(1, 1, 1, 1, 1))
+    out = deformable_sample([hot_map()], 2 * half.view(1, 1, 1, 1, 1, 2) - 1, torch.ones(1, 1, 1, 1, 1))
     assert out[0, 0, 0].item() == pytest.approx(0.5)
 
 
@@ -76,3 +83,49 @@ def test_shapes(batch):
     features = [torch.randn(batch, 32, 4, 8), torch.randn(batch, 32, 2, 4)]
     out = attn(torch.randn(batch, 10, 32), torch.rand(batch, 10, 2), features)
     assert out.shape == (batch, 10, 32)
+
+
+def identity_attention(d: int, levels: int) -> MultiScaleDeformableAttention:
+    """One head, one point per level, zero offsets, identity projections: output = mean of the level samples."""
+    attn = MultiScaleDeformableAttention(d_model=d, num_heads=1, num_levels=levels, num_points=1)
+    with torch.no_grad():
+        for proj in (attn.value_proj, attn.output_proj):
+            proj.weight.copy_(torch.eye(d))
+            proj.bias.zero_()
+        attn.sampling_offsets.bias.zero_()
+    return attn
+
+
+def test_resnet_windows_are_centred_so_cell_i_sits_on_input_pixel_stride_times_i():
+    # The premise of sampling_frames: every conv and pool of the trunk has kernel 2p + 1 for padding p, so
+    # output cell i is centred on input cell stride * i of that layer, and by induction on input pixel s * i.
+    backbone = Backbone(name="resnet50", in_channels=7, d_model=32, out_levels=(3, 4, 5))
+    layers = [m for m in [*backbone.stem.modules(), *backbone.stages.modules()]
+              if isinstance(m, nn.Conv2d | nn.MaxPool2d)]
+    assert len(layers) > 20
+    for layer in layers:
+        kernel, padding = nn.modules.utils._pair(layer.kernel_size), nn.modules.utils._pair(layer.padding)
+        assert all(k == 2 * p + 1 for k, p in zip(kernel, padding, strict=True)), layer
+    assert backbone.strides == (8, 16, 32)
+
+
+@pytest.mark.parametrize("stride", [4, 8, 16, 32])
+def test_frames_read_each_level_cell_at_its_input_pixel(stride):
+    # 60 x 120 input (60 is not a multiple of 8): the level has ceil(60 / s) rows.
+    H_in, W_in = 60, 120
+    h, w = -(-H_in // stride), -(-W_in // stride)
+    attn = identity_attention(4, 1)
+    frames = sampling_frames((H_in, W_in), [(h, w)], [stride])
+    stretched_errors = []
+    for i, j in [(0, 0), (h - 1, w - 1), (h // 2, 1), (1, w // 2)]:
+        level = torch.zeros(1, 4, h, w)
+        level[..., i, j] = 1.0
+        # The input pixel (stride * i, stride * j), addressed at its centre.
+        uv = torch.tensor([[[(stride * j + 0.5) / W_in, (stride * i + 0.5) / H_in]]])
+        assert attn(torch.zeros(1, 1, 4), uv, [level], frames)[0, 0, 0].item() == pytest.approx(1.0, abs=1e-5)
+        stretched_errors.append(1.0 - attn(torch.zeros(1, 1, 4), uv, [level], stretched_frames(1))[0, 0, 0].item())
+    assert max(stretched_errors) > 0.1  # the stretched mapping (the old default) misses these cells
+
+
+def test_stride_one_frames_equal_the_stretched_ones():
+    assert torch.allclose(sampling_frames((8, 16), [(8, 16)], [1]), stretched_frames(1))

@@ -88,3 +88,77 @@ def test_one2many_repeats_the_targets():
     assert losses["loss_pts"].item() == pytest.approx(0.0, abs=1e-6)
     # All k*2 copies matched, normalised by k*2 GT lines, scaled by lambda = 0.5.
     assert losses["o2m.loss_pts"].item() == pytest.approx(0.5 * M * 2 * 0.01, rel=1e-4)
+
+
+def test_quality_targets_rank_close_matches_above_far_ones():
+    # An exact match and one 1.5 m off: minimising the varifocal term alone drives each score to its
+    # target, 1 and exp(-1.5 / 1), so scores rank the lines by fit.
+    gen = torch.Generator().manual_seed(1)
+    gt = lines(2, gen)
+    pred = gt.clone()[None]
+    pred[0, 1] += torch.tensor([0.0, 1.5 / 30.0])  # 1.5 m sideways on a 30 m high tile
+    logits = torch.zeros(1, 2, 1, requires_grad=True)
+    criterion = SetCriterion(quality_scale_m=1.0, tile_size=(60.0, 30.0), weight_pts=0.0, weight_dir=0.0)
+    optimiser = torch.optim.SGD([logits], lr=2.0)
+    for _ in range(300):
+        optimiser.zero_grad()
+        criterion(outputs_from(pred, logits), [{"points": gt}])["loss_cls"].backward()
+        optimiser.step()
+    scores = logits.detach().sigmoid().flatten()
+    assert scores[0] > 0.9
+    assert scores[1].item() == pytest.approx(math.exp(-1.5), abs=0.03)
+
+
+def test_one2many_fill_caps_the_repeats():
+    capped = SetCriterion(one2many_repeats=6, one2many_max_fill=0.5)
+    assert [capped.repeats(n, 30) for n in (1, 2, 5, 10, 20)] == [6, 6, 3, 1, 1]
+    assert SetCriterion(one2many_repeats=6).repeats(20, 30) == 6  # uncapped: MapTRv2's fixed k
+
+
+def reference_dense_targets(lines_norm, size, grid_size, stride, directions, metres, samples_per_point=4):
+    """Point by point: the cell of each segment midpoint of the densified line, and its heading class."""
+    h, w = size
+    H, W = grid_size
+    lane = torch.zeros(len(lines_norm), h, w)
+    direction = torch.zeros(len(lines_norm), directions, h, w)
+    for b, tile in enumerate(lines_norm):
+        for line in tile:
+            dense = []
+            for k in range(len(line) - 1):
+                for t in range(samples_per_point):
+                    dense.append(line[k] + (line[k + 1] - line[k]) * t / samples_per_point)
+            dense.append(line[-1])
+            for p, q in zip(dense[:-1], dense[1:], strict=True):
+                step = (q - p) * metres
+                heading = math.atan2(float(step[1]), float(step[0]))
+                cls = min(max(math.ceil((heading + math.pi) / (2 * math.pi / directions)) - 1, 0), directions - 1)
+                mid = (p + q) / 2
+                col = round((float(mid[0]) * W - 0.5) / stride)
+                row = round((float(mid[1]) * H - 0.5) / stride)
+                if 0 <= row < h and 0 <= col < w:
+                    lane[b, row, col] = 1
+                    direction[b, cls, row, col] = 1
+    return lane, direction
+
+
+def test_dense_targets_match_the_reference():
+    from trailtr_pl.model.criterion import dense_targets
+
+    gen = torch.Generator().manual_seed(2)
+    tiles = [lines(3, gen), lines(0, gen), lines(2, gen).flip(1)]
+    metres = torch.tensor([60.0, 30.0])
+    fast = dense_targets(tiles, (15, 30), (60, 120), 4, 8, metres)
+    slow = reference_dense_targets(tiles, (15, 30), (60, 120), 4, 8, metres)
+    assert torch.equal(fast[0], slow[0]) and torch.equal(fast[1], slow[1])
+    assert fast[0][0].sum() > 10 and fast[0][1].sum() == 0
+
+
+def test_dense_loss_is_part_of_the_total():
+    gen = torch.Generator().manual_seed(3)
+    gt = [lines(2, gen)]
+    out = outputs_from(torch.rand(1, 4, M, 2, generator=gen), torch.zeros(1, 4, 1))
+    out |= {"dense_logits": torch.zeros(1, 9, 15, 30, requires_grad=True), "grid_size": (60, 120), "dense_stride": 4}
+    losses = SetCriterion(weight_dense=1.0)(out, [{"points": g} for g in gt])
+    assert losses["loss_dense"].item() > 0
+    losses["loss"].backward()
+    assert out["dense_logits"].grad.abs().sum() > 0

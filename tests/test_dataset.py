@@ -11,6 +11,7 @@ from trailtr_pl.data.dataset import (
     GridTileDataset,
     RandomTileDataset,
     RasterSettings,
+    TargetSettings,
     TileSize,
     prepare_trails,
     render_sample,
@@ -119,3 +120,61 @@ def test_without_lanes_samples_have_no_ground_truth(towns):
     bare = replace(towns[0], graph=None)
     sample = GridTileDataset([bare], tile_size=SMALL)[0]
     assert sample["gt_points"].shape == (0, 20, 2) and not sample["gt_truncated"]
+
+
+def reference_mask_support(line: np.ndarray, mask: np.ndarray, tile: Tile, step: float = 0.01) -> float:
+    """Walk the polyline in 1 cm steps and count the steps whose point lies in a mask cell."""
+    hits = total = 0
+    for a, b in zip(line[:-1], line[1:], strict=True):
+        n = max(1, int(np.ceil(np.hypot(*(b - a)) / step)))
+        for t in (np.arange(n) + 0.5) / n:
+            x, y = a + (b - a) * t
+            col = int(np.floor((x + tile.width_m / 2) / tile.resolution_m))
+            row = int(np.floor((y + tile.height_m / 2) / tile.resolution_m))
+            inside = 0 <= row < mask.shape[0] and 0 <= col < mask.shape[1] and mask[row, col]
+            hits += np.hypot(*(b - a)) / n * inside
+            total += np.hypot(*(b - a)) / n
+    return hits / total
+
+
+def test_mask_support_matches_a_fine_walk():
+    from trailtr_pl.data.dataset import mask_support
+
+    tile = Tile(0.0, 0.0, 0.0, **asdict(SMALL))
+    rng = np.random.default_rng(0)
+    mask = rng.random((30, 60)) < 0.5
+    lines = rng.uniform([-16, -8], [16, 8], size=(5, 4, 2))  # partly outside the tile
+    fast = mask_support(lines, mask, tile, step_m=0.01)
+    slow = [reference_mask_support(line, mask, tile) for line in lines]
+    assert np.allclose(fast, slow, atol=0.02)
+
+
+def test_kept_support_drops_targets_without_evidence(towns):
+    source = towns[0]
+    targets = TargetSettings(min_kept_support_fraction=0.5)
+    plain = RandomTileDataset([source], tiles_per_epoch=40, tile_size=SMALL, raster=RAW, keep_fraction=(0.1, 0.1))
+    checked = RandomTileDataset([source], tiles_per_epoch=40, tile_size=SMALL, raster=RAW, keep_fraction=(0.1, 0.1),
+                                targets=targets)
+    from trailtr_pl.data.dataset import mask_support
+
+    dropped = 0
+    for i in range(40):
+        a, b = plain[i], checked[i]
+        assert torch.equal(a["grid"], b["grid"])
+        tile = Tile(*b["tile_pose"].tolist(), **asdict(SMALL))
+        if len(b["gt_points"]):
+            assert (mask_support(b["gt_points"].numpy(), b["mask"].numpy(), tile) >= 0.5).all()
+        dropped += len(a["gt_points"]) - len(b["gt_points"])
+    assert dropped > 0
+
+
+def test_speed_scale_divides_only_the_speed_channel(towns):
+    sample = RandomTileDataset([towns[0]], tiles_per_epoch=1, tile_size=SMALL, raster=RAW)[0]
+    tile = Tile(*sample["tile_pose"].tolist(), **asdict(SMALL))
+    with_speed = replace(RAW, speed_channel=True)
+    plain = render_sample(towns[0], tile, raster=with_speed, targets=TargetSettings())["grid"]
+    scaled = render_sample(towns[0], tile, raster=replace(with_speed, speed_scale_mps=10.0),
+                           targets=TargetSettings())["grid"]
+    assert torch.equal(plain[:4], scaled[:4])
+    assert torch.allclose(plain[4] / 10.0, scaled[4])
+    assert plain[4].max() > 1.0

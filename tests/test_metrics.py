@@ -172,3 +172,26 @@ def test_cuda_matches_cpu():
         metric.update([{"lines": preds.to(device), "scores": scores.to(device)}], [{"lines": gt.to(device)}])
         results.append({k: v.item() for k, v in metric.compute().items()})
     assert results[0] == pytest.approx(results[1])
+
+
+def test_oracle_ranking_puts_true_positives_first():
+    # Two exact lines scored below two far-off guesses: AP suffers from the ranking, AP_oracle does not.
+    gt = straight_lanes([-3.0, 3.0])
+    far = straight_lanes([20.0, 25.0])
+    preds = torch.cat([far, gt])
+    result = evaluate(preds, [0.9, 0.8, 0.2, 0.1], gt, oracle=True)
+    assert result["AP"].item() == pytest.approx(0.5)  # precision envelope 1/2 over the whole recall range
+    assert result["AP_oracle"].item() == pytest.approx(1.0)
+    # With the right order already, the oracle changes nothing.
+    same = evaluate(torch.cat([gt, far]), [0.9, 0.8, 0.2, 0.1], gt, oracle=True)
+    assert same["AP_oracle"].item() == pytest.approx(same["AP"].item())
+
+
+def test_oracle_ranking_prefers_the_closer_of_two_candidates():
+    # Both lines are near the one GT: by score the 1.2 m-off line takes it (a TP only at 1.5 m), the oracle
+    # lets the exact one take it (a TP at every threshold).
+    gt = straight_lanes([0.0])
+    preds = torch.cat([gt + torch.tensor([0.0, 1.2], dtype=torch.float64), gt])
+    result = evaluate(preds, [0.9, 0.1], gt, oracle=True)
+    assert result["AP_oracle@0.5"].item() == pytest.approx(1.0)
+    assert result["AP@1.5"].item() == pytest.approx(1.0) and result["AP@0.5"].item() == pytest.approx(0.5)

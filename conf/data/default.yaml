@@ -19,6 +19,7 @@ sigma: ${sigma}
 normalise: none              # none | log1p (of the direction counts)
 min_speed_mps: 1.0           # slower segments (parked vehicles) are not rasterised
 min_footprint_m: null        # footprint width floor; null: one cell
+speed_scale_mps: 1.0         # the speed channel is mean speed / this (1: m/s, as in the paper)
 
 # Augmentation (training): random centre near lanes, rotation in [-pi, pi), a random share of the trails.
 augment: true
@@ -30,6 +31,7 @@ val_stride_fraction: 1.0     # validation/test tiling stride, as a fraction of t
 min_support_fraction: 0.5
 yaw_tolerance_deg: 30.0
 support_min_speed_mps: 1.0
+min_kept_support_fraction: null  # augmented tiles: drop GT with less of its length in the kept trails' mask
 num_points: 20
 max_paths: 200
 

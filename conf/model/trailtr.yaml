@@ -15,8 +15,15 @@ net:
   num_sampling_points: 4              # per head and level
   num_queries: 70                     # one-to-one, used at inference
   num_queries_one2many: 300           # training only
-  num_points: 20
+  num_points: ${data.num_points}     # points per centerline, m: the GT's, so the two cannot disagree
   score_head: true
+  # Beyond the paper (off here, so `trailtr` is the paper's model; `trailtr_quick` turns them on):
+  dense_head: false                   # auxiliary centerline + direction map on the stride-4 stage
+  direction_bins: 8
+  nms_distance_m: null                # Chamfer NMS at inference (metres); null keeps every line
+  tile_size_m:
+    - ${data.tile_width_m}
+    - ${data.tile_height_m}
 
 criterion:
   _target_: trailtr_pl.model.criterion.SetCriterion
@@ -30,6 +37,10 @@ criterion:
   focal_gamma: 2.0
   one2many_repeats: 6                 # k
   one2many_weight: 1.0                # lambda
+  one2many_max_fill: null             # cap on the positive share of one-to-many queries; null: always k
+  quality_scale_m: null               # null: binary score targets (paper); metres: varifocal quality targets
+  varifocal_alpha: 0.75
+  weight_dense: 1.0                   # used only with net.dense_head
   matcher:
     _target_: trailtr_pl.model.matcher.HungarianMatcher
     cost_class: 2.0

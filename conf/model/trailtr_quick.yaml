@@ -5,4 +5,10 @@ defaults:
 
 net:
   dropout: 0.0                 # small data, short schedule: dropout only slows convergence (and costs 20% of CPU time)
-  num_queries_one2many: 30     # k = 6 copies of a tile's few GT lines still fit, at a third less compute
+  num_queries_one2many: 30     # at a third less compute; criterion.one2many_max_fill sizes k to fit
+  dense_head: true             # see README "Model and training" for what each switch measured
+  nms_distance_m: 1.0
+
+criterion:
+  one2many_max_fill: 0.5       # k = min(6, 15 // N) copies of a tile's N lines
+  quality_scale_m: 1.0         # matched score target exp(-chamfer / 1 m)

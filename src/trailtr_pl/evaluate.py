@@ -27,8 +27,8 @@ from trailtr_pl.metrics import CenterlineAP
 from trailtr_pl.prepare import prepare_from_config
 
 # Settings that define the network's input; a checkpoint's values win over the current config's.
-GRID_KEYS = ("bins", "speed_channel", "sigma", "normalise", "min_speed_mps", "min_footprint_m", "tile_width_m",
-             "tile_height_m", "resolution_m", "num_points")
+GRID_KEYS = ("bins", "speed_channel", "sigma", "normalise", "min_speed_mps", "min_footprint_m", "speed_scale_mps",
+             "tile_width_m", "tile_height_m", "resolution_m", "num_points")
 
 
 def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, dict[str, Any]]:

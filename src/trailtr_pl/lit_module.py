@@ -60,7 +60,7 @@ class TrailTRModule(L.LightningModule):
         self.net = net
         self.criterion = criterion
         self.tile_size_m = (float(tile_size_m[0]), float(tile_size_m[1]))
-        self.val_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=resolution_m)
+        self.val_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=resolution_m, oracle=True)
         self.test_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=resolution_m)
         self._preview: dict[str, Any] | None = None
         # The resolved run config, set by ``train``; saved into checkpoints so that a checkpoint alone

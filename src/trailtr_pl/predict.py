@@ -55,7 +55,8 @@ def map_settings(cfg: Any, data: dict[str, Any]) -> MapSettings:
 def raster_settings(data: dict[str, Any]) -> RasterSettings:
     return RasterSettings(bins=int(data["bins"]), speed_channel=bool(data["speed_channel"]),
                           sigma=float(data["sigma"]), min_speed_mps=float(data.get("min_speed_mps", 1.0)),
-                          normalise=data.get("normalise", "none"), min_footprint_m=data.get("min_footprint_m"))
+                          normalise=data.get("normalise", "none"), min_footprint_m=data.get("min_footprint_m"),
+                          speed_scale_mps=float(data.get("speed_scale_mps", 1.0)))
 
 
 def parse_region(text: str | None) -> tuple[int, int]:

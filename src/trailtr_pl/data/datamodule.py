@@ -76,6 +76,7 @@ class TrailDataModule(L.LightningDataModule):
         normalise: Normalise = "none",
         min_speed_mps: float = 1.0,
         min_footprint_m: float | None = None,
+        speed_scale_mps: float = 1.0,
         augment: bool = True,
         keep_fraction: Sequence[float] = (0.3, 1.0),
         tiles_per_epoch: int = 2000,
@@ -83,6 +84,7 @@ class TrailDataModule(L.LightningDataModule):
         min_support_fraction: float = 0.5,
         yaw_tolerance_deg: float = 30.0,
         support_min_speed_mps: float = 1.0,
+        min_kept_support_fraction: float | None = None,
         num_points: int = 20,
         max_paths: int = 200,
         batch_size: int = 8,
@@ -97,6 +99,9 @@ class TrailDataModule(L.LightningDataModule):
             augment: random rotated tiles with a random ``keep_fraction`` share of the trails; False
                 trains on the fixed grid tiles (shuffled per epoch), as validation sees them.
             val_stride_fraction: stride of the validation/test tiling as a fraction of the tile size.
+            speed_scale_mps: the speed channel is divided by this (1: m/s, the paper's channel).
+            min_kept_support_fraction: augmented tiles drop GT lines with less than this share of their
+                length in the kept trails' mask (None: the dataset-level support filter only).
         """
         super().__init__()
         self.dirs = {"train": [Path(p) for p in train_dirs], "val": [Path(p) for p in val_dirs],
@@ -107,9 +112,13 @@ class TrailDataModule(L.LightningDataModule):
         self.train_weights = None if train_weights is None else [float(w) for w in train_weights]
         self.prepare_fn = prepare_fn
         self.tile_size = TileSize(tile_width_m, tile_height_m, resolution_m)
-        self.raster = RasterSettings(bins, speed_channel, sigma, min_speed_mps, normalise, min_footprint_m)
-        self.targets = TargetSettings(num_points, max_paths, min_support_fraction, yaw_tolerance_deg,
-                                      support_min_speed_mps)
+        self.raster = RasterSettings(bins=bins, speed_channel=speed_channel, sigma=sigma, min_speed_mps=min_speed_mps,
+                                     normalise=normalise, min_footprint_m=min_footprint_m,
+                                     speed_scale_mps=speed_scale_mps)
+        self.targets = TargetSettings(num_points=num_points, max_paths=max_paths,
+                                      min_support_fraction=min_support_fraction, yaw_tolerance_deg=yaw_tolerance_deg,
+                                      support_min_speed_mps=support_min_speed_mps,
+                                      min_kept_support_fraction=min_kept_support_fraction)
         self.augment = augment
         self.keep_fraction = (float(keep_fraction[0]), float(keep_fraction[1]))
         self.tiles_per_epoch = tiles_per_epoch

@@ -44,6 +44,7 @@ class RasterSettings:
     min_speed_mps: float = 1.0
     normalise: Normalise = "none"
     min_footprint_m: float | None = None
+    speed_scale_mps: float = 1.0
 
     @property
     def channels(self) -> int:
@@ -66,6 +67,9 @@ class TargetSettings:
     min_support_fraction: float = 0.5
     yaw_tolerance_deg: float = 30.0
     support_min_speed_mps: float = 1.0
+    # Training tiles that keep a random share of the trails: drop GT lines with less than this share of
+    # their length in the kept trails' mask, so no target is left without evidence (None: keep all).
+    min_kept_support_fraction: float | None = None
 
 
 class SegmentIndex:
@@ -175,6 +179,9 @@ def render_sample(source: PreparedTrails, tile: Tile, *, raster: RasterSettings,
         segments = segments.take(np.isin(segments.trail, kept))
     grid, mask = rasterise_with_mask(segments, tile, **asdict(raster))
     points, points_norm, truncated = _targets(source, tile, targets)
+    if keep_fraction is not None and targets.min_kept_support_fraction is not None and len(points):
+        supported = mask_support(points, mask, tile) >= targets.min_kept_support_fraction
+        points, points_norm = points[supported], points_norm[supported]
     return {
         "grid": torch.from_numpy(grid),
         "mask": torch.from_numpy(mask),
@@ -184,6 +191,27 @@ def render_sample(source: PreparedTrails, tile: Tile, *, raster: RasterSettings,
         "gt_truncated": truncated,
         "meta": {"dataset": source.name, "lefthand": source.lefthand, **(meta or {})},
     }
+
+
+def mask_support(lines: np.ndarray, mask: np.ndarray, tile: Tile, step_m: float | None = None) -> np.ndarray:
+    """(N,) share of each (N, m, 2) tile-metre line's length whose points fall in a mask cell.
+
+    Lines are sampled every ``step_m`` (default half a cell) along their arc length; row 0 of ``mask`` is
+    the lowest y, as in ``raster``.
+    """
+    from trailtr_pl.geometry import sample_polylines
+
+    step = tile.resolution_m / 2 if step_m is None else step_m
+    samples = sample_polylines(list(lines), step)
+    height, width = mask.shape
+    col = np.floor((samples.xy[:, 0] + tile.width_m / 2) / tile.resolution_m).astype(np.int64)
+    row = np.floor((samples.xy[:, 1] + tile.height_m / 2) / tile.resolution_m).astype(np.int64)
+    inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
+    hit = np.zeros(len(col), dtype=bool)
+    hit[inside] = mask[row[inside], col[inside]]
+    total = np.bincount(samples.owner, weights=samples.weight, minlength=len(lines))
+    covered = np.bincount(samples.owner, weights=samples.weight * hit, minlength=len(lines))
+    return covered / np.maximum(total, 1e-12)
 
 
 def _targets(source: PreparedTrails, tile: Tile, targets: TargetSettings) -> tuple[np.ndarray, np.ndarray, bool]:

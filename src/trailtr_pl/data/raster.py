@@ -226,16 +226,22 @@ def accumulate(segments: Segments, tile: Tile, *, bins: int = 6, min_speed_mps: 
 
 def rasterise_with_mask(segments: Segments, tile: Tile, *, bins: int = 6, speed_channel: bool = True,
                         sigma: float = 1.0, min_speed_mps: float = 1.0, normalise: Normalise = "none",
-                        min_footprint_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                        min_footprint_m: float | None = None,
+                        speed_scale_mps: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The trail grid of one tile and its trail mask.
+
+    ``speed_scale_mps`` divides the speed channel, so that it can be brought to the scale of the
+    smoothed counts (1 keeps metres per second, the paper's channel).
 
     Returns:
         grid (C, H, W) float32 with C = bins + speed_channel (direction channels in bin order, then
-        speed in m/s), and mask (H, W) bool: cells covered by any footprint before smoothing, dilated by
+        mean speed / speed_scale_mps), and mask (H, W) bool: cells covered by any footprint before smoothing, dilated by
         ``ceil(sigma)`` cells (3 x 3 square steps) so it spans the smoothed support's core.
     """
     if bins < 1:
         raise ValueError(f"bins must be >= 1, got {bins}")
+    if not speed_scale_mps > 0:
+        raise ValueError(f"speed_scale_mps must be > 0, got {speed_scale_mps}")
     if normalise not in ("none", "log1p"):
         raise ValueError(f"normalise must be 'none' or 'log1p', got {normalise!r}")
     counts, speed_sum = accumulate(segments, tile, bins=bins, min_speed_mps=min_speed_mps,
@@ -254,15 +260,15 @@ def rasterise_with_mask(segments: Segments, tile: Tile, *, bins: int = 6, speed_
     if speed_channel:
         total = counts.sum(axis=0)
         speed = np.divide(stack[bins], total, out=np.zeros_like(total), where=total > 1e-6)
-        channels.append(speed[None])
+        channels.append(speed[None] / np.float32(speed_scale_mps) if speed_scale_mps != 1 else speed[None])
     return np.concatenate(channels, axis=0).astype(np.float32, copy=False), mask
 
 
 def rasterise(segments: Segments, tile: Tile, *, bins: int = 6, speed_channel: bool = True, sigma: float = 1.0,
               min_speed_mps: float = 1.0, normalise: Normalise = "none",
-              min_footprint_m: float | None = None) -> np.ndarray:
+              min_footprint_m: float | None = None, speed_scale_mps: float = 1.0) -> np.ndarray:
     """(C, H, W) float32 trail grid of one tile; see ``rasterise_with_mask``."""
     grid, _ = rasterise_with_mask(segments, tile, bins=bins, speed_channel=speed_channel, sigma=sigma,
                                   min_speed_mps=min_speed_mps, normalise=normalise,
-                                  min_footprint_m=min_footprint_m)
+                                  min_footprint_m=min_footprint_m, speed_scale_mps=speed_scale_mps)
     return grid

@@ -48,10 +48,15 @@ class CenterlineAP(Metric):
       (the buffer pre-filter still uses the full polylines); a GT without a point inside does not exist
       (not counted in ``num_gt_masked``), a prediction without a point inside is dropped (neither TP nor FP).
 
+    - oracle ranking (``oracle=True``): the same predictions and matching, but ranked by their true
+      distance to the nearest GT (closest first; predictions without a GT within the largest threshold
+      last, in score order) instead of by score: ``AP_oracle`` is the AP a perfect score head would give
+      these lines, so ``AP_oracle - AP`` is what ranking loses and ``100 - AP_oracle`` what geometry does.
+
     ``compute()`` returns float64 scalars: ``AP`` (mean over thresholds), ``AP@{t}`` per threshold (``t`` as
     ``str(float(t))``, e.g. ``AP@0.5``, ``AP@1.0``), ``num_gt``, ``num_pred``; with ``directed`` also
     ``AP_directed`` and ``AP_directed@{t}``; with ``use_mask`` also ``AP_masked``, ``AP_masked@{t}``,
-    ``num_gt_masked``, ``num_pred_masked``.
+    ``num_gt_masked``, ``num_pred_masked``; with ``oracle`` also ``AP_oracle`` and ``AP_oracle@{t}``.
 
     Per-tile TP/FP decisions are made in ``update``, so states are flat lists (``cat``) and counts (``sum``).
     """
@@ -62,7 +67,7 @@ class CenterlineAP(Metric):
 
     def __init__(self, thresholds: Sequence[float] = (0.5, 1.0, 1.5), num_sample_points: int = 100,
                  directed: bool = True, use_mask: bool = False, mask_resolution: float = 0.3,
-                 buffer_radius: float | None = 2.0, **kwargs) -> None:
+                 buffer_radius: float | None = 2.0, oracle: bool = False, **kwargs) -> None:
         super().__init__(**kwargs)
         thresholds = tuple(thresholds)
         if not thresholds or not all(isinstance(t, int | float) and math.isfinite(t) and t > 0 for t in thresholds):
@@ -81,12 +86,16 @@ class CenterlineAP(Metric):
         self.use_mask = use_mask
         self.mask_resolution = float(mask_resolution)
         self.buffer_radius = None if buffer_radius is None else float(buffer_radius)
+        self.oracle = oracle
 
         self.add_state("scores", default=[], dist_reduce_fx="cat")
         self.add_state("tp", default=[], dist_reduce_fx="cat")
         self.add_state("num_gt", default=torch.tensor(0, dtype=torch.long), dist_reduce_fx="sum")
         if directed:
             self.add_state("tp_directed", default=[], dist_reduce_fx="cat")
+        if oracle:
+            self.add_state("oracle_scores", default=[], dist_reduce_fx="cat")
+            self.add_state("tp_oracle", default=[], dist_reduce_fx="cat")
         if use_mask:
             self.add_state("masked_scores", default=[], dist_reduce_fx="cat")
             self.add_state("masked_tp", default=[], dist_reduce_fx="cat")
@@ -150,6 +159,14 @@ class CenterlineAP(Metric):
         if self.directed:
             self.tp_directed.append(greedy_match_pairs(num_pred, pred_index[aligned], gt_index[aligned],
                                                        distance[aligned], scores, thresholds).float())
+        if self.oracle:
+            nearest = distance.new_full((num_pred,), float("inf")).scatter_reduce(0, pred_index, distance,
+                                                                                   reduce="amin")
+            # -distance for lines near a GT; the rest below every such line, still in score order
+            oracle_scores = torch.where(torch.isfinite(nearest), -nearest, -1e3 - (1 - scores.clamp(0, 1)))
+            self.oracle_scores.append(oracle_scores)
+            self.tp_oracle.append(greedy_match_pairs(num_pred, pred_index, gt_index, distance, oracle_scores,
+                                                     thresholds).float())
         if self.use_mask:
             self._update_masked(pred_lines, scores, gt_lines, pred_counts, gt_counts, targets, thresholds)
 
@@ -190,6 +207,8 @@ class CenterlineAP(Metric):
         result["num_pred"] = torch.tensor(_cat_or_empty(self.scores, (0,)).numel(), device=self.device)
         if self.directed:
             result.update(self._summary("AP_directed", self.scores, self.tp_directed, self.num_gt))
+        if self.oracle:
+            result.update(self._summary("AP_oracle", self.oracle_scores, self.tp_oracle, self.num_gt))
         if self.use_mask:
             result.update(self._summary("AP_masked", self.masked_scores, self.masked_tp, self.masked_num_gt))
             result["num_gt_masked"] = self.masked_num_gt.clone()

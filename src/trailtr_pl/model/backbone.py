@@ -59,7 +59,7 @@ class Backbone(nn.Module):
         self.stages = nn.ModuleList(
             [net.layer1, net.layer2, net.layer3, net.layer4][: max(self.out_levels) - 1]
         )
-        channels = _STAGE_CHANNELS[name]
+        channels = self._channels = _STAGE_CHANNELS[name]
         self.proj = nn.ModuleList(
             [
                 nn.Sequential(
@@ -69,14 +69,34 @@ class Backbone(nn.Module):
             ]
         )
 
-    def forward(self, grid: Tensor) -> list[Tensor]:
-        """grid (B, C, H, W) -> one (B, d, H_l, W_l) map per ``out_levels`` entry, H_l = ceil(H / 2^l)."""
+    @property
+    def strides(self) -> tuple[int, ...]:
+        """Input pixels per cell of each returned level (2^level): cell i is centred on input pixel stride * i."""
+        return tuple(2**level for level in self.out_levels)
+
+    @property
+    def stage_strides(self) -> tuple[int, ...]:
+        """Strides of the raw stages C2.. that ``forward_stages`` returns."""
+        return tuple(2 ** (level + 2) for level in range(len(self.stages)))
+
+    @property
+    def stage_channels(self) -> tuple[int, ...]:
+        """Channels of the raw stages C2.. that ``forward_stages`` returns."""
+        return self._channels[: len(self.stages)]
+
+    def forward_stages(self, grid: Tensor) -> tuple[list[Tensor], dict[int, Tensor]]:
+        """(the ``forward`` levels, the raw stage outputs by level: {2: (B, C_2, H/4, W/4), ...})."""
         x = self.stem(grid)
         stages = {}
         for level, stage in enumerate(self.stages, start=2):
             x = stage(x)
             stages[level] = x
-        return [proj(stages[level]) for proj, level in zip(self.proj, self.out_levels, strict=True)]
+        levels = [proj(stages[level]) for proj, level in zip(self.proj, self.out_levels, strict=True)]
+        return levels, stages
+
+    def forward(self, grid: Tensor) -> list[Tensor]:
+        """grid (B, C, H, W) -> one (B, d, H_l, W_l) map per ``out_levels`` entry, H_l = ceil(H / 2^l)."""
+        return self.forward_stages(grid)[0]
 
 
 def _load_local_weights(net: nn.Module, path: str) -> None:

@@ -68,6 +68,7 @@ class DecoderLayer(nn.Module):
         reference: Tensor,
         features: list[Tensor],
         inter_mask: Tensor | None = None,
+        frames: Tensor | None = None,
     ) -> Tensor:
         """
         Args:
@@ -75,6 +76,7 @@ class DecoderLayer(nn.Module):
             reference: (B, Q, m, 2) normalised (u, v) reference point of every point query.
             features: per level (B, d, H_l, W_l).
             inter_mask: (Q, Q) bool, True = instance i may NOT attend to instance j.
+            frames: (L, 2, 2) where each level lies on the input (``attention.sampling_frames``).
         Returns:
             (B, Q, m, d)
         """
@@ -92,7 +94,7 @@ class DecoderLayer(nn.Module):
         xi = self.norms[1](xi + self.dropouts[1](self.intra_attn(q, q, xi, need_weights=False)[0]))
         # Cross-attention: every point query samples around its own reference point.
         xc, pc = xi.view(B, Q * m, d), pos.reshape(B, Q * m, d)
-        attended = self.cross_attn(xc + pc, reference.reshape(B, Q * m, 2), features)
+        attended = self.cross_attn(xc + pc, reference.reshape(B, Q * m, 2), features, frames)
         xc = self.norms[2](xc + self.dropouts[2](attended))
         xc = self.norms[3](xc + self.dropouts[3](self.ffn(xc)))
         return xc.view(B, Q, m, d)
@@ -141,14 +143,16 @@ class Decoder(nn.Module):
         reference: Tensor,
         features: list[Tensor],
         inter_mask: Tensor | None = None,
+        frames: Tensor | None = None,
     ) -> tuple[list[Tensor], list[Tensor]]:
-        """x, pos (B, Q, m, d); reference (B, Q, m, 2) in (0, 1); features per level (B, d, H_l, W_l).
+        """x, pos (B, Q, m, d); reference (B, Q, m, 2) in (0, 1); features per level (B, d, H_l, W_l);
+        frames (L, 2, 2) as in ``DecoderLayer``.
 
         Returns per layer: hidden states (B, Q, m, d) and points (B, Q, m, 2) normalised.
         """
         hidden, points = [], []
         for layer, reg in zip(self.layers, self.reg_branches, strict=True):
-            x = layer(x, pos, reference, features, inter_mask)
+            x = layer(x, pos, reference, features, inter_mask, frames)
             refined = (reg(x) + inverse_sigmoid(reference)).sigmoid()
             hidden.append(x)
             points.append(refined)

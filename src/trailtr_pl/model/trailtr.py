@@ -5,6 +5,8 @@
         = [query_pos | content]; initial reference points sigmoid(Linear(query_pos)) (Q, m, 2)
     Decoder (6 layers) --> per layer points (B, Q, m, 2) normalised (u, v), hidden (B, Q, m, d)
     optional score head: Linear(mean over the m points) --> logits (B, Q, 1)
+    optional dense head (training signal only): stride-4 stage C2 --> centerline + direction logits
+    optional Chamfer NMS at inference --> ``valid`` (B, Q) bool
 
 One-to-many training (MapTRv2 / H-DETR hybrid matching): in training an extra group of instance queries
 shares all weights and is matched against the ground truth repeated k times (see ``SetCriterion``).
@@ -19,8 +21,10 @@ import math
 import torch
 from torch import Tensor, nn
 
+from trailtr_pl.model.attention import sampling_frames
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.decoder import Decoder
+from trailtr_pl.model.postprocess import chamfer_nms
 
 
 class TrailTR(nn.Module):
@@ -41,6 +45,13 @@ class TrailTR(nn.Module):
             predictions from confident to unconfident and traces precision against recall along that order;
             with constant scores the order is the arbitrary query index, so the curve (and AP) measures
             nothing about confidence, and a fixed number of queries always emits all Q lines.
+        dense_head: predict, from the stride-4 stage, a centerline mask and the lane direction (MapTRv2's
+            auxiliary BEV segmentation, here on the trail grid): ``dense_logits`` (B, 1 + direction_bins,
+            H/4, W/4), supervised by ``SetCriterion(weight_dense=...)``. Training signal only.
+        direction_bins: direction classes of the dense head.
+        nms_distance_m: at inference, drop a line within this Chamfer distance of a higher-scored line
+            heading the same way (``postprocess.chamfer_nms``); None keeps every line (the paper).
+        tile_size_m: (width, height) of a tile, to measure NMS distances in metres.
     """
 
     def __init__(
@@ -60,9 +71,15 @@ class TrailTR(nn.Module):
         num_queries_one2many: int = 300,
         num_points: int = 20,
         score_head: bool = True,
+        dense_head: bool = False,
+        direction_bins: int = 8,
+        nms_distance_m: float | None = None,
+        tile_size_m: tuple[float, float] | list[float] = (60.0, 30.0),
     ) -> None:
         super().__init__()
         self.d_model = d_model
+        self.nms_distance_m = None if nms_distance_m is None else float(nms_distance_m)
+        self.register_buffer("tile_metres", torch.tensor([float(v) for v in tile_size_m]), persistent=False)
         self.num_queries, self.num_queries_one2many = num_queries, num_queries_one2many
         self.backbone = Backbone(
             name=backbone,
@@ -89,6 +106,12 @@ class TrailTR(nn.Module):
             prior = 0.01  # focal-loss prior: start every query as "probably background"
             for head in self.score_heads:
                 nn.init.constant_(head.bias, -math.log((1 - prior) / prior))
+        self.dense_head = None
+        if dense_head:
+            width = self.backbone.stage_channels[0]
+            self.dense_head = nn.Sequential(nn.Conv2d(width, width, 3, padding=1), nn.ReLU(),
+                                            nn.Conv2d(width, 1 + direction_bins, 1))
+            nn.init.constant_(self.dense_head[-1].bias[0], -math.log((1 - 0.05) / 0.05))  # lanes are sparse
 
     def group_mask(self, device: torch.device | None = None) -> Tensor:
         """(Q_all, Q_all) bool, True where the one-to-one and one-to-many groups would see each other."""
@@ -98,9 +121,12 @@ class TrailTR(nn.Module):
     def forward(self, grid: Tensor) -> dict:
         """grid (B, C, H, W) -> dict with ``pred_points`` (B, Q, m, 2) normalised (u, v), ``pred_logits``
         (B, Q, 1) if the score head is on, ``aux_outputs`` (earlier layers, same keys) and, in training with
-        one-to-many queries, ``one2many`` (same structure for the extra queries)."""
+        one-to-many queries, ``one2many`` (same structure for the extra queries); with the dense head
+        ``dense_logits``; at inference with NMS ``valid`` (B, Q) bool."""
         B = grid.shape[0]
-        features = self.backbone(grid)
+        features, stages = self.backbone.forward_stages(grid)
+        frames = sampling_frames(tuple(grid.shape[-2:]), [tuple(f.shape[-2:]) for f in features],
+                                 self.backbone.strides, grid.device)
         with_one2many = self.training and self.num_queries_one2many > 0
         num = self.num_queries + (self.num_queries_one2many if with_one2many else 0)
         queries = self.instance_embed.weight[:num, None] + self.point_embed.weight[None]  # (Q, m, 2d)
@@ -109,7 +135,7 @@ class TrailTR(nn.Module):
         expand = (B, -1, -1, -1)
         mask = self.group_mask(grid.device) if with_one2many else None
         hidden, points = self.decoder(
-            content.expand(expand), pos.expand(expand), reference.expand(expand), features, mask
+            content.expand(expand), pos.expand(expand), reference.expand(expand), features, mask, frames
         )
         layers = []
         for i, (h, p) in enumerate(zip(hidden, points, strict=True)):
@@ -120,7 +146,23 @@ class TrailTR(nn.Module):
         outputs = _split_layers(layers, slice(0, self.num_queries))
         if with_one2many:
             outputs["one2many"] = _split_layers(layers, slice(self.num_queries, num))
+        if self.dense_head is not None:
+            outputs["dense_logits"] = self.dense_head(stages[2])
+            outputs["grid_size"], outputs["dense_stride"] = tuple(grid.shape[-2:]), self.backbone.stage_strides[0]
+        if not self.training and self.nms_distance_m is not None:
+            outputs["valid"] = self.suppress(outputs)
         return outputs
+
+    @torch.no_grad()
+    def suppress(self, outputs: dict) -> Tensor:
+        """(B, Q) bool: the lines that survive Chamfer NMS in each tile."""
+        lines = outputs["pred_points"] * self.tile_metres
+        if "pred_logits" in outputs:
+            scores = outputs["pred_logits"].squeeze(-1)
+        else:  # constant scores: query order decides, as it does for AP
+            scores = -torch.arange(lines.shape[1], device=lines.device, dtype=lines.dtype).expand(lines.shape[:2])
+        return torch.stack([chamfer_nms(lines[b], scores[b], max_distance_m=self.nms_distance_m)
+                            for b in range(len(lines))])
 
 
 def _split_layers(layers: list[dict], queries: slice) -> dict:
