@@ -12,10 +12,12 @@ tile_width_m: 60.0
 tile_height_m: 30.0
 resolution_m: 0.3
 
-# Trail grid (paper section 3.1); bins/speed_channel/sigma are top-level keys of train.yaml.
+# Trail grid (paper section 3.1); bins/speed_channel/sigma are top-level keys of train.yaml. A model
+# config may carry its own smoothing, model.grid_sigma (the tuned rule-based baseline does), which then
+# wins over the top-level sigma.
 bins: ${bins}
 speed_channel: ${speed_channel}
-sigma: ${sigma}
+sigma: ${first_not_null:${oc.select:model.grid_sigma,null},${sigma}}
 normalise: none              # none | log1p (of the direction counts)
 min_speed_mps: 1.0           # slower segments (parked vehicles) are not rasterised
 min_footprint_m: null        # footprint width floor; null: one cell

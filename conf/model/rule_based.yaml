@@ -1,6 +1,9 @@
 # Rule-based trail-map baseline (trail density mapping in the spirit of Colling et al. 2022): per
 # direction bin threshold -> skeleton -> traced, oriented, linked polylines. Nothing is learned, so there
 # is no criterion; `evaluate` runs it without a checkpoint.
+# Its own grid smoothing in cells: data.sigma follows it instead of the top-level `sigma` (the learned
+# models' key); `model.grid_sigma=null` hands the smoothing back to `sigma`.
+grid_sigma: 2.0
 net:
   _target_: trailtr_pl.model.rule_based.RuleBasedExtractor
   bins: ${bins}

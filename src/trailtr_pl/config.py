@@ -7,6 +7,7 @@ never sees a DictConfig.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from omegaconf import OmegaConf
 
@@ -27,6 +28,20 @@ def model_in_channels(bins: int, speed_channel: bool) -> int:
     return int(bins) + int(bool(speed_channel))
 
 
+def first_not_null(*values: Any) -> Any:
+    """The first value that is not None (``data.sigma``: ``model.grid_sigma`` if the model sets one, else ``sigma``)."""
+    return next((value for value in values if value is not None), None)
+
+
+def grid_sigma_note(cfg: Any) -> str | None:
+    """A line saying that the model's own ``grid_sigma`` replaces a different top-level ``sigma``, else None."""
+    own = cfg.model.get("grid_sigma") if "model" in cfg else None
+    if own is None or float(own) == float(cfg.sigma):
+        return None
+    return (f"grid sigma {own} from model.grid_sigma (the top-level sigma={cfg.sigma} is not used; "
+            f"model.grid_sigma=null follows it)")
+
+
 def run_name(overrides: str, max_length: int = 96) -> str:
     """A folder-safe run name from Hydra's ``override_dirname``; long ones keep a prefix and a hash."""
     import hashlib
@@ -40,7 +55,7 @@ def run_name(overrides: str, max_length: int = 96) -> str:
 def register_resolvers() -> None:
     """Idempotent: Hydra entry points and tests may call it more than once."""
     for name, fn in (("trailtr_root", project_root), ("in_channels", model_in_channels),
-                     ("run_name", run_name)):
+                     ("run_name", run_name), ("first_not_null", first_not_null)):
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)
 

@@ -22,6 +22,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from torch import nn
 from tqdm import tqdm
 
+from trailtr_pl.config import grid_sigma_note
 from trailtr_pl.lit_module import predictions_in_metres
 from trailtr_pl.metrics import CenterlineAP
 from trailtr_pl.prepare import prepare_from_config
@@ -40,8 +41,24 @@ def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, dict[str, Any]]:
         return net, {k: run_config["data"][k] for k in GRID_KEYS if k in run_config["data"]}
     if cfg.model.get("criterion") is not None:
         raise ValueError("evaluate needs ckpt=PATH for a learned model (only model=rule_based runs without one)")
+    if note := grid_sigma_note(cfg):
+        print(f"[evaluate] {note}")
     net = instantiate(cfg.model.net).eval()
     return net, {k: cfg.data[k] for k in GRID_KEYS if k in cfg.data}
+
+
+def centerline_metric(resolution_m: float) -> CenterlineAP:
+    """The metric ``evaluate`` reports: plain, directed and masked AP (mask cells of ``resolution_m``)."""
+    return CenterlineAP(directed=True, use_mask=True, mask_resolution=float(resolution_m))
+
+
+def batch_predictions(net: nn.Module, batch: dict[str, Any], tile_size: tuple[float, float],
+                      device: torch.device) -> tuple[list[dict[str, torch.Tensor]], list[dict[str, torch.Tensor]]]:
+    """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them."""
+    preds = predictions_in_metres(net(batch["grid"].to(device)), tile_size)
+    targets = [{"lines": lines.to(device), "mask": mask.to(device)}
+               for lines, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
+    return preds, targets
 
 
 def tile_ap(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor]) -> float:
@@ -72,14 +89,12 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
         raise ValueError(f"dataset {cfg.dataset.name!r} has no {split!r} split")
 
     tile_size = (float(data_cfg.tile_width_m), float(data_cfg.tile_height_m))
-    metric = CenterlineAP(directed=True, use_mask=True, mask_resolution=float(data_cfg.resolution_m)).to(device)
+    metric = centerline_metric(float(data_cfg.resolution_m)).to(device)
     ranked: list[tuple[float, dict[str, Any]]] = []
     seen = 0
     with torch.no_grad():
         for batch in tqdm(loader, desc=f"evaluate {cfg.dataset.name}/{split}", unit="batch"):
-            preds = predictions_in_metres(net(batch["grid"].to(device)), tile_size)
-            targets = [{"lines": lines.to(device), "mask": mask.to(device)}
-                       for lines, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
+            preds, targets = batch_predictions(net, batch, tile_size, device)
             metric.update(preds, targets)
             if cfg.example_tiles:
                 for i, (pred, target) in enumerate(zip(preds, targets, strict=True)):

@@ -38,6 +38,10 @@ def load_model(cfg: Any) -> tuple[Any, dict[str, Any], str]:
     net_cfg = OmegaConf.to_container(cfg.model.net, resolve=True)
     if "rule_based" not in str(net_cfg.get("_target_", "")):
         print("[predict] no ckpt given: the network has RANDOM weights (useful for timing only)")
+    from trailtr_pl.config import grid_sigma_note
+
+    if note := grid_sigma_note(cfg):
+        print(f"[predict] {note}")
     net = instantiate(net_cfg).eval()
     digest = hashlib.sha1(json.dumps(net_cfg, sort_keys=True).encode()).hexdigest()[:12]
     return net, OmegaConf.to_container(cfg.data, resolve=True), f"config:{net_cfg['_target_']}:{digest}"

@@ -103,7 +103,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
         (output_dir / "metrics.json").write_text(json.dumps(record, indent=2, default=str))
         for logger in loggers:
             # One hparams entry per run, with its final AP, so multirun jobs line up in TensorBoard.
-            flat = {"bins": cfg.bins, "sigma": cfg.sigma, "speed_channel": cfg.speed_channel,
+            flat = {"bins": cfg.bins, "sigma": cfg.data.sigma, "speed_channel": cfg.speed_channel,
                     "dataset": cfg.dataset.name, "sensor_source": cfg.sensor_source.name,
                     "overrides": " ".join(run_overrides()) or "(none)"}
             final = {"hp/AP": metrics.get("val/AP", float("nan")),
