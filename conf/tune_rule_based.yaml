@@ -19,13 +19,16 @@ tune:
   # score_scale is not searched: scores are 1 - exp(-density / score_scale), a monotone map, so it leaves
   # the ranking, hence AP, unchanged, except that small scales saturate scores at the clip and make ties
   # (it matters for predict's score_threshold). Replace the space with `~tune.space '+tune.space={...}'`.
+  # A first search over sigma [0.5, 1, 1.5, 2], density_threshold [0.25 .. 8], min_length_m [2, 3, 5, 8],
+  # spur_length_m [0.5, 1.5, 3], cover_radius_m [1, 1.5, 2.5], link_gap_m [2, 4, 8], smooth_window
+  # [1, 3, 5, 9], max_hole_px [4, 16, 64] ended on the edge of six of these ranges; they are wider here.
   space:
-    sigma: [0.5, 1.0, 1.5, 2.0]
-    density_threshold: [0.25, 0.5, 1.0, 2.0, 4.0, 8.0]
-    min_length_m: [2.0, 3.0, 5.0, 8.0]
-    spur_length_m: [0.5, 1.5, 3.0]
-    cover_radius_m: [1.0, 1.5, 2.5]
-    link_gap_m: [2.0, 4.0, 8.0]
+    sigma: [0.0, 0.25, 0.5, 1.0, 1.5, 2.0]
+    density_threshold: [0.25, 0.5, 0.75, 1.0, 2.0]
+    min_length_m: [3.0, 5.0, 8.0, 12.0]
+    spur_length_m: [0.0, 0.5, 1.0, 1.5, 3.0]
+    cover_radius_m: [1.0, 1.5, 2.5, 3.5]
+    link_gap_m: [2.0, 4.0, 8.0, 12.0]
     smooth_window: [1, 3, 5, 9]
-    max_hole_px: [4, 16, 64]
+    max_hole_px: [2, 4, 16, 64]
     merge_neighbour_bins: [true, false]

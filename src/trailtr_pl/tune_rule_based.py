@@ -159,8 +159,7 @@ def tune(cfg: DictConfig) -> dict[str, Any]:
     device = torch.device("cpu")  # the extractor is numpy; the metric is cheap
     tile_size = (float(data_cfg.tile_width_m), float(data_cfg.tile_height_m))
     resolution = float(data_cfg.resolution_m)
-    net_args = {key for key in space if key != GRID_SIGMA}
-    start = {GRID_SIGMA: float(data_cfg.sigma), **{key: cfg.model.net[key] for key in net_args}}
+    start = {GRID_SIGMA: float(data_cfg.sigma), **{key: cfg.model.net[key] for key in space if key != GRID_SIGMA}}
     metrics: dict[tuple, dict[str, float]] = {}
 
     def score(settings: dict[str, Any]) -> float:
