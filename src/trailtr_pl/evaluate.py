@@ -48,8 +48,9 @@ def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, dict[str, Any]]:
 
 
 def centerline_metric(resolution_m: float) -> CenterlineAP:
-    """The metric ``evaluate`` reports: plain, directed and masked AP (mask cells of ``resolution_m``)."""
-    return CenterlineAP(directed=True, use_mask=True, mask_resolution=float(resolution_m))
+    """The metric ``evaluate`` reports: plain, directed, masked and oracle-ranked AP (mask cells of
+    ``resolution_m``)."""
+    return CenterlineAP(directed=True, use_mask=True, mask_resolution=float(resolution_m), oracle=True)
 
 
 def batch_predictions(net: nn.Module, batch: dict[str, Any], tile_size: tuple[float, float],
@@ -121,7 +122,7 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
 
 
 def format_results(results: dict[str, float], title: str) -> str:
-    rows = [("plain", ""), ("directed", "_directed"), ("masked", "_masked")]
+    rows = [("plain", ""), ("directed", "_directed"), ("masked", "_masked"), ("oracle", "_oracle")]
     header = f"{'AP (%)':<10}{'mean':>8}{'@0.5':>8}{'@1.0':>8}{'@1.5':>8}"
     lines = [title, header]
     for name, suffix in rows:
