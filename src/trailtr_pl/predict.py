@@ -18,9 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from trailtr_pl.data.dataset import RasterSettings
+from trailtr_pl.errors import ConfigError, OutputTargetError
 from trailtr_pl.mapping.lane_graph import GraphSettings
 from trailtr_pl.mapping.pipeline import MapSettings, build_map, merge_regions
 from trailtr_pl.mapping.stitch import StitchSettings
+from trailtr_pl.mapping.store import check_map_target, output_names
 from trailtr_pl.mapping.tiling import MapTiling
 
 
@@ -59,14 +61,22 @@ def raster_settings(data: dict[str, Any]) -> RasterSettings:
 
 
 def parse_region(text: str | None) -> tuple[int, int]:
+    """``"k/n"`` -> (k, n) with 0 <= k < n; None or empty -> the whole area, (0, 1)."""
     if not text:
         return 0, 1
-    k, n = (int(v) for v in str(text).split("/"))
+    try:
+        k, n = (int(v) for v in str(text).split("/"))
+    except ValueError:
+        raise ConfigError(f"region={text}: expected k/n with integers 0 <= k < n, e.g. region=0/2") from None
+    if not 0 <= k < n:
+        raise ConfigError(f"region={text}: expected k/n with integers 0 <= k < n, e.g. region=0/2")
     return k, n
 
 
 def run(cfg: Any) -> list[dict[str, Any]]:
     """Everything ``python -m trailtr_pl.predict`` does, for a composed config; returns the summaries."""
+    check_settings(cfg)
+    parse_region(cfg.region)
     if int(cfg.get("devices", 1)) > 1 and not cfg.merge:
         return run_on_devices(cfg)
     net, data, model_id = load_model(cfg)
@@ -81,8 +91,7 @@ def run(cfg: Any) -> list[dict[str, Any]]:
     net = net.to(cfg.device)
     folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
     summaries = []
-    for folder in folders:
-        out, update = _out_and_update(cfg, folder, len(folders))
+    for folder, out, update in plan_outputs(cfg, folders):
         out.parent.mkdir(parents=True, exist_ok=True)
         # The bucketed segments can be as large as the trails; keep them on the output's disk.
         with tempfile.TemporaryDirectory(prefix=f".{out.name}.segments-", dir=out.parent) as scratch:
@@ -96,17 +105,39 @@ def run(cfg: Any) -> list[dict[str, Any]]:
     return summaries
 
 
-def _out_and_update(cfg: Any, folder: Path, folders: int) -> tuple[Path, Path | None]:
-    """Where a dataset folder's map goes, and the earlier map of it to update (or None)."""
+def check_settings(cfg: Any) -> None:
+    """The checks that need no data, before any work: ``out`` is set and is not a file."""
+    from omegaconf import OmegaConf
+
+    if OmegaConf.is_missing(cfg, "out") or not cfg.out:
+        raise ConfigError("out: missing; pass out=DIR, the folder the map is written to")
+    if Path(cfg.out).exists() and not Path(cfg.out).is_dir():
+        raise OutputTargetError(f"out={cfg.out}: exists and is not a folder; refusing to replace it with a map")
+    previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
+    if previous and not Path(previous).is_dir():
+        print(f"[predict] update={previous} does not exist: building the whole map, nothing is reused")
+
+
+def plan_outputs(cfg: Any, folders: list[Path]) -> list[tuple[Path, Path, Path | None]]:
+    """(dataset folder, its map folder, the earlier map of it to update or None), every target checked.
+
+    One dataset: its map is ``out``. Several: ``out/<name>``, the name from meta.json made into one safe
+    path component, unique among them (``store.output_names``). Every map folder is checked with
+    ``check_map_target`` (never a file, an unrelated folder or an input) before anything is built.
+    """
     from trailtr_pl.format import META_FILE, read_meta
 
-    name = read_meta(Path(folder) / META_FILE).name  # inference reads the trails alone, never lanes.geojson
-    out = Path(cfg.out) if folders == 1 else Path(cfg.out) / name
     previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
-    update = None
-    if previous:
-        update = Path(previous) if folders == 1 else Path(previous) / name
-    return out, update
+    if len(folders) == 1:
+        targets = [(Path(cfg.out), Path(previous) if previous else None)]
+    else:
+        names = output_names([read_meta(Path(f) / META_FILE).name for f in folders], folders)
+        targets = [(Path(cfg.out) / n, Path(previous) / n if previous else None) for n in names]
+    plan = []
+    for folder, (out, update) in zip(folders, targets, strict=True):
+        check_map_target(out, inputs=folders)
+        plan.append((Path(folder), out, update))
+    return plan
 
 
 def _density_renderer(blocks: Any) -> Any:
@@ -143,8 +174,11 @@ def run_on_devices(cfg: Any) -> list[dict[str, Any]]:
     from lightning.fabric import Fabric
     from omegaconf import OmegaConf
 
+    from trailtr_pl.prepare import prepare_from_config
+
     if cfg.region:
-        raise ValueError("devices > 1 splits the area into regions itself; leave region unset")
+        raise ConfigError(f"region={cfg.region}: devices > 1 splits the area into regions itself; leave region unset")
+    plan_outputs(cfg, prepare_from_config(cfg, only=[cfg.split])[cfg.split])  # refuse a bad target before spawning
     # Resolve here: interpolations such as ${hydra:...} need the parent's Hydra state.
     config = {key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
               for key in cfg if key != "hydra"}
@@ -182,16 +216,15 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
     fabric.barrier()
     if rank != 0:
         folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]  # rank 0 has built them: a cache hit
-    for k, folder in enumerate(folders):
-        out, update = _out_and_update(cfg, folder, len(folders))
+    plan = plan_outputs(cfg, folders)
+    for k, (_, _, update) in enumerate(plan):
         blocks = TrailBlocks.open(work / f"segments-{k}")
         _build_folder(cfg, net, data, model_id, blocks, work / f"map-{k}" / f"region-{rank}", update, (rank, world),
                       device=fabric.device, progress=progress)
     fabric.barrier()
     summaries = []
     if rank == 0:
-        for k, folder in enumerate(folders):
-            out, _ = _out_and_update(cfg, folder, len(folders))
+        for k, (_, out, _) in enumerate(plan):
             blocks = TrailBlocks.open(work / f"segments-{k}")
             centres, counts = blocks.density.points()
             summary = merge_regions(

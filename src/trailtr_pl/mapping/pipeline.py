@@ -40,8 +40,10 @@ from trailtr_pl.geometry import polyline_length
 from trailtr_pl.mapping.lane_graph import GraphSettings, build_lane_graph
 from trailtr_pl.mapping.stitch import StitchSettings, stitch_block
 from trailtr_pl.mapping.store import (
+    MAP_FORMAT,
     TilePrediction,
     block_name,
+    check_map_target,
     load_pieces,
     load_predictions,
     read_tiles_json,
@@ -61,7 +63,7 @@ from trailtr_pl.mapping.tiling import (
 )
 
 Predictor = Callable[[Sequence[Tile]], list[TilePrediction]]
-FORMAT = "trailtr-map/1"
+FORMAT = MAP_FORMAT
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,7 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
         render: optional ``render(lanes, png_path)``.
     """
     started = time.perf_counter()
-    tiling, out_dir = settings.tiling, Path(out_dir)
+    tiling, out_dir = settings.tiling, check_map_target(out_dir)
     fingerprint = settings.fingerprint(model_id)
     by_block = tiles_by_block(hashes, tiling)
     own = region_blocks(list(by_block), *region) if region[1] > 1 else list(by_block)
@@ -223,7 +225,7 @@ def merge_regions(region_dirs: Sequence[str | Path], out_dir: str | Path, *, set
     fingerprints = {str(meta["settings"]) for _, meta in metas}
     if len(fingerprints) != 1:
         raise ValueError("region folders were built with different settings or models")
-    out_dir = Path(out_dir)
+    out_dir = check_map_target(out_dir, inputs=region_dirs)
     with atomic_directory(out_dir, replace=True) as staging:
         blocks: list[Block] = []
         tiles: dict[str, str] = {}
