@@ -16,12 +16,13 @@ from trailtr_pl.config import CONF_DIR
 
 def user_errors() -> tuple[type[BaseException], ...]:
     from trailtr_pl.checkpoint import CheckpointError
+    from trailtr_pl.errors import ConfigError, DatasetConfigError, OutputTargetError
     from trailtr_pl.format import TrailFormatError
-    from trailtr_pl.prepare import DatasetConfigError
     from trailtr_pl.sim.sumo_run import SumoError
     from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError
 
-    return (RawDataNotFoundError, RawDataError, DatasetConfigError, TrailFormatError, CheckpointError, SumoError)
+    return (RawDataNotFoundError, RawDataError, DatasetConfigError, ConfigError, OutputTargetError, TrailFormatError,
+            CheckpointError, SumoError)
 
 
 def hydra_entry(config_name: str, task: Callable[[Any], Any]) -> None:
@@ -30,10 +31,15 @@ def hydra_entry(config_name: str, task: Callable[[Any], Any]) -> None:
 
     @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name=config_name)
     def run(cfg: Any) -> Any:
-        try:
-            return task(cfg)
-        except user_errors() as error:
-            print(f"error: {error}", file=sys.stderr)
-            raise SystemExit(2) from None
+        return exit_on_user_errors(task, cfg)
 
     run()
+
+
+def exit_on_user_errors(task: Callable[..., Any], *args: Any) -> Any:
+    """``task(*args)``; a user error (``user_errors``) becomes one ``error:`` line and exit code 2."""
+    try:
+        return task(*args)
+    except user_errors() as error:
+        print(f"error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None

@@ -12,12 +12,14 @@ import argparse
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from trailtr_pl.data.support import coverage, filter_supported_lanes
 from trailtr_pl.data.targets import LaneGraph, tile_targets
 from trailtr_pl.data.tiles import grid_tiles, points_bounds
+from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.format import find_datasets, read_dataset
 
 HISTOGRAM_EDGES = (0, 1, 2, 5, 10, 20, 50, 100, 200)
@@ -104,9 +106,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--yaw-tolerance-deg", type=float, default=30.0)
     parser.add_argument("--max-paths", type=int, default=200)
     args = parser.parse_args(argv)
+    from trailtr_pl.cli import exit_on_user_errors
+
+    exit_on_user_errors(summarise_all, args)
+
+
+def summarise_all(args: argparse.Namespace) -> None:
+    """Print the summary of every dataset under ``args.path`` (and the pooled one of several)."""
+    if not Path(args.path).is_dir():
+        raise DatasetConfigError(f"{args.path}: not a folder (expected a trail dataset folder, or a folder of them)")
     folders = find_datasets(args.path)
     if not folders:
-        raise SystemExit(f"no dataset (meta.json) under {args.path}")
+        raise DatasetConfigError(f"{args.path}: no trail dataset (meta.json) under it")
     summaries = []
     for folder in folders:
         s = summarise_dataset(

@@ -19,14 +19,11 @@ from pathlib import Path
 from typing import Any
 
 from trailtr_pl.atomic import atomic_directory
+from trailtr_pl.errors import DatasetConfigError
 
 # Bump when the meaning of a cached dataset changes in a way its config cannot show.
 CACHE_VERSION = "1"
 SPLITS = ("train", "val", "test")
-
-
-class DatasetConfigError(ValueError):
-    """A dataset preset that cannot be prepared as configured."""
 
 
 def split_cache_key(split_spec: Mapping[str, Any]) -> str:
@@ -76,6 +73,9 @@ def prepare_dataset(*, name: str, splits: Mapping[str, Mapping[str, Any] | None]
             folder = Path(str(spec["path"])).expanduser()
             if not folder.exists():
                 raise DatasetConfigError(f"dataset {name!r} split {split!r}: path {folder} does not exist")
+            if not folder.is_dir():
+                raise DatasetConfigError(f"dataset {name!r} split {split!r}: path {folder} is a file, not a folder "
+                                         f"(expected a trail dataset folder, or a folder of them)")
             where = folder
         elif "_target_" in spec:
             where = split_cache_dir(cache_dir, name, split, spec)
