@@ -3,10 +3,14 @@
 ``train`` stores the resolved run config in every checkpoint (key ``trailtr_config``), so ``evaluate``
 and ``predict`` need nothing but the ``.ckpt`` file to know the architecture, the grid settings (bins,
 speed channel, sigma) and the tile geometry the network was trained with.
+
+Checkpoints are read with ``torch.load(weights_only=True)``: tensors, numbers, strings and plain
+containers only (all a ``train`` checkpoint holds), so a crafted file cannot run code while it loads.
 """
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 from typing import Any
 
@@ -19,15 +23,34 @@ class CheckpointError(ValueError):
     """A checkpoint that cannot be turned back into a network."""
 
 
-def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Return (run config, checkpoint dict) of a ``train`` checkpoint."""
+def load_checkpoint(ckpt_path: str | Path) -> dict[str, Any]:
+    """The checkpoint dict, unpickled with ``weights_only=True``; CheckpointError for anything else."""
     path = Path(ckpt_path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
     try:
-        checkpoint = torch.load(path, map_location="cpu", weights_only=False)
+        checkpoint = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:
+        raise CheckpointError(f"checkpoint {path} holds objects other than tensors and plain data; refusing to "
+                              f"unpickle it (that could run arbitrary code): {_refused_global(error)}") from None
     except Exception as error:  # torch raises several types for truncated or foreign files
         raise CheckpointError(f"checkpoint {path} cannot be read: {error}") from error
+    if not isinstance(checkpoint, dict):
+        raise CheckpointError(f"checkpoint {path} holds a {type(checkpoint).__name__}, not a checkpoint dict")
+    return checkpoint
+
+
+def _refused_global(error: Exception) -> str:
+    """The line of torch's weights-only refusal that names the refused object."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    named = [line for line in lines if "GLOBAL" in line or "global" in line or "Unsupported" in line]
+    return (named or lines or [type(error).__name__])[0]
+
+
+def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Return (run config, checkpoint dict) of a ``train`` checkpoint."""
+    path = Path(ckpt_path)
+    checkpoint = load_checkpoint(path)
     config = checkpoint.get("trailtr_config")
     if not isinstance(config, dict) or "model" not in config:
         raise CheckpointError(f"checkpoint {path} has no `trailtr_config`; it was not written by trailtr_pl.train")

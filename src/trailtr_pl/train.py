@@ -19,6 +19,7 @@ from hydra.utils import instantiate
 from lightning.pytorch.loggers import TensorBoardLogger
 from omegaconf import DictConfig, OmegaConf
 
+from trailtr_pl.checkpoint import load_checkpoint
 from trailtr_pl.config import CONF_DIR
 from trailtr_pl.prepare import prepare_from_config
 
@@ -87,12 +88,15 @@ def train(cfg: DictConfig) -> dict[str, float]:
     module.run_config = run_config(cfg)
     loggers = build_loggers(cfg)
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=build_callbacks(cfg), logger=loggers or False)
-    trainer.fit(module, datamodule=datamodule, ckpt_path=resolve_ckpt_path(cfg.get("ckpt_path"), output_dir))
+    ckpt_path = resolve_ckpt_path(cfg.get("ckpt_path"), output_dir)
+    if ckpt_path is not None:
+        load_checkpoint(ckpt_path)  # refuses a missing, foreign or code-carrying file with a clear CheckpointError
+    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
     metrics = scalar_metrics(trainer.callback_metrics)
 
     if cfg.get("test"):
         best = getattr(trainer.checkpoint_callback, "best_model_path", "") or None
-        trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None)
+        trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None, weights_only=True)
         metrics |= scalar_metrics(trainer.callback_metrics)
 
     wall = time.perf_counter() - start
