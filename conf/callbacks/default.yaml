@@ -10,3 +10,9 @@ model_checkpoint:
 learning_rate_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: step
+# last.ckpt every N training steps, whatever the validation interval, and on SIGTERM / Ctrl+C (then the
+# run stops with exit code 143 / 130 and says how to resume). null: only on the signal.
+interrupt_checkpoint:
+  _target_: trailtr_pl.interrupt.InterruptCheckpoint
+  dirpath: ${paths.output_dir}/checkpoints
+  every_n_steps: 200

@@ -37,9 +37,15 @@ def hydra_entry(config_name: str, task: Callable[[Any], Any]) -> None:
 
 
 def exit_on_user_errors(task: Callable[..., Any], *args: Any) -> Any:
-    """``task(*args)``; a user error (``user_errors``) becomes one ``error:`` line and exit code 2."""
+    """``task(*args)``; a user error (``user_errors``) becomes one ``error:`` line and exit code 2, an
+    interruption (``RunInterrupted``) one ``error: interrupted ...`` line and exit code 128 + its signal."""
+    from trailtr_pl.errors import RunInterrupted
+
     try:
         return task(*args)
     except user_errors() as error:
         print(f"error: {error}", file=sys.stderr)
         raise SystemExit(2) from None
+    except RunInterrupted as error:
+        print(f"error: {error}", file=sys.stderr)
+        raise SystemExit(error.exit_code) from None

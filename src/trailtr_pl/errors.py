@@ -18,3 +18,17 @@ class ConfigError(ValueError):
 
 class OutputTargetError(ValueError):
     """An output location that must not be written: it holds unrelated data, or an input of the run."""
+
+
+class RunInterrupted(Exception):
+    """A run stopped early by a signal (SIGTERM, SIGINT); the command exits with 128 + the signal number."""
+
+    def __init__(self, *, signum: int, step: int | None = None, checkpoint: object | None = None,
+                 hint: str = "") -> None:
+        import signal
+
+        self.signum, self.step, self.checkpoint, self.hint = int(signum), step, checkpoint, hint
+        self.exit_code = 128 + self.signum
+        at = f" at step {step}" if step is not None else ""
+        saved = f"; checkpoint written to {checkpoint}" if checkpoint is not None else "; no checkpoint written"
+        super().__init__(f"interrupted by {signal.Signals(self.signum).name}{at}{saved}{'; ' + hint if hint else ''}")

@@ -7,6 +7,8 @@ compose a config in-process and call ``train`` directly.
 from __future__ import annotations
 
 import json
+import shlex
+import signal
 import subprocess
 import time
 from functools import partial
@@ -17,10 +19,13 @@ import lightning as L
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from lightning.pytorch.loggers import TensorBoardLogger
+from lightning.pytorch.utilities.exceptions import SIGTERMException
 from omegaconf import DictConfig, OmegaConf
 
 from trailtr_pl.checkpoint import load_checkpoint
 from trailtr_pl.config import CONF_DIR
+from trailtr_pl.errors import RunInterrupted
+from trailtr_pl.interrupt import stop_on_signals, stop_requested
 from trailtr_pl.prepare import prepare_from_config
 
 
@@ -66,6 +71,20 @@ def resolve_ckpt_path(ckpt_path: str | None, output_dir: Path) -> str | None:
     return str(last)
 
 
+def resume_command(output_dir: Path) -> str:
+    """The command line that resumes this run from its ``last.ckpt``, in its own folder."""
+    kept = [o for o in run_overrides() if not o.lstrip("+~").startswith(("ckpt_path=", "hydra.run.dir="))]
+    return shlex.join(["python", "-m", "trailtr_pl.train", *kept, f"hydra.run.dir={output_dir}", "ckpt_path=last"])
+
+
+def interrupted(signum: int, step: int, output_dir: Path) -> RunInterrupted:
+    """The RunInterrupted to raise: the step reached, the checkpoint left and how to resume from it."""
+    last = output_dir / "checkpoints" / "last.ckpt"
+    if not last.is_file():
+        return RunInterrupted(signum=signum, step=step, hint="nothing to resume from; start the run again")
+    return RunInterrupted(signum=signum, step=step, checkpoint=last, hint=f"resume with: {resume_command(output_dir)}")
+
+
 def scalar_metrics(metrics: dict[str, Any]) -> dict[str, float]:
     return {k: float(v) for k, v in metrics.items() if getattr(v, "numel", lambda: 1)() == 1}
 
@@ -91,13 +110,20 @@ def train(cfg: DictConfig) -> dict[str, float]:
     ckpt_path = resolve_ckpt_path(cfg.get("ckpt_path"), output_dir)
     if ckpt_path is not None:
         load_checkpoint(ckpt_path)  # refuses a missing, foreign or code-carrying file with a clear CheckpointError
-    trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
-    metrics = scalar_metrics(trainer.callback_metrics)
-
-    if cfg.get("test"):
-        best = getattr(trainer.checkpoint_callback, "best_model_path", "") or None
-        trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None, weights_only=True)
-        metrics |= scalar_metrics(trainer.callback_metrics)
+    with stop_on_signals(what="train"):
+        try:
+            trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
+            metrics = scalar_metrics(trainer.callback_metrics)
+            if stop_requested() is None and cfg.get("test"):
+                best = getattr(trainer.checkpoint_callback, "best_model_path", "") or None
+                trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None, weights_only=True)
+                metrics |= scalar_metrics(trainer.callback_metrics)
+        except RunInterrupted as error:
+            raise interrupted(error.signum, trainer.global_step, output_dir) from None
+        except SIGTERMException:  # Lightning's own SIGTERM stop (end of an epoch, or inside validation)
+            raise interrupted(signal.SIGTERM, trainer.global_step, output_dir) from None
+        if stop_requested() is not None:  # the signal came when no step was left to stop at
+            raise interrupted(stop_requested(), trainer.global_step, output_dir)
 
     wall = time.perf_counter() - start
     hparams = run_config(cfg, resolve=False)
