@@ -172,3 +172,39 @@ def test_cuda_matches_cpu():
         metric.update([{"lines": preds.to(device), "scores": scores.to(device)}], [{"lines": gt.to(device)}])
         results.append({k: v.item() for k, v in metric.compute().items()})
     assert results[0] == pytest.approx(results[1])
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")])
+@pytest.mark.parametrize("field", ["pred lines", "scores", "gt lines"])
+def test_update_rejects_nan_and_inf_naming_input_tile_and_field(value, field):
+    """NaN scored as a miss (or, as a score, ranked first) silently before; now a ValueError that says where."""
+    line = torch.tensor([[[0.0, 0.0], [10.0, 0.0]]])
+    good = ({"lines": line, "scores": torch.ones(1)}, {"lines": line})
+    pred, target = {"lines": line.clone(), "scores": torch.ones(1)}, {"lines": line.clone()}
+    if field == "pred lines":
+        pred["lines"][0, 1, 1] = value
+        expected = r'preds\[1\]\["lines"\] holds .* at \[0, 1, 1\]'
+    elif field == "scores":
+        pred["scores"][0] = value
+        expected = r'preds\[1\]\["scores"\] holds .* at \[0\]'
+    else:
+        target["lines"][0, 0, 0] = value
+        expected = r'targets\[1\]\["lines"\] holds .* at \[0, 0, 0\]'
+    with pytest.raises(ValueError, match=expected):
+        CenterlineAP().update([good[0], pred], [good[1], target])
+
+
+def test_far_from_origin_coordinates_keep_matches_near_the_threshold():
+    """UTM-sized frames (5e5 m): the coarse pruning must not drop true matches 0.5 mm inside the threshold."""
+    generator = torch.Generator().manual_seed(0)
+    along = torch.linspace(0, 0.02, 2, dtype=torch.float64)[:, None] * torch.tensor([1.0, -1.0],
+                                                                                       dtype=torch.float64) / 2 ** 0.5
+    shift = torch.tensor([1.4995, 1.4995], dtype=torch.float64) / 2 ** 0.5  # 1.4995 m across the line
+    gts = [(along + torch.rand(2, generator=generator, dtype=torch.float64) * 30)[None] for _ in range(100)]
+    results = {}
+    for origin in (0.0, 5e5, 5e6):
+        metric = CenterlineAP(thresholds=(1.5,), directed=False)
+        metric.update([{"lines": gt + shift + origin, "scores": torch.ones(1)} for gt in gts],
+                      [{"lines": gt + origin} for gt in gts])
+        results[origin] = float(metric.compute()["AP"])
+    assert results == {0.0: 1.0, 5e5: 1.0, 5e6: 1.0}

@@ -96,6 +96,7 @@ class CenterlineAP(Metric):
         lines = torch.as_tensor(lines)
         if lines.ndim != 3 or lines.shape[-1] != 2 or lines.shape[1] < 2:
             raise ValueError(f"{what} must have shape (N, P, 2) with P >= 2, got {tuple(lines.shape)}")
+        _check_finite(lines, what, "line, point, coordinate")
         return lines.to(self.device, torch.float64)
 
     def _resampled(self, tiles: list[Tensor]) -> Tensor:
@@ -127,12 +128,14 @@ class CenterlineAP(Metric):
             return
         thresholds = torch.tensor(self.thresholds, dtype=torch.float64, device=self.device)
         pred_tiles, gt_tiles, score_tiles = [], [], []
-        for pred, target in zip(preds, targets, strict=True):
-            pred_tiles.append(self._checked_lines(pred["lines"], 'preds[b]["lines"]'))
+        for b, (pred, target) in enumerate(zip(preds, targets, strict=True)):
+            pred_tiles.append(self._checked_lines(pred["lines"], f'preds[{b}]["lines"]'))
             score_tiles.append(torch.as_tensor(pred["scores"]).to(self.device, torch.float64).flatten())
             if score_tiles[-1].numel() != pred_tiles[-1].shape[0]:
-                raise ValueError(f"got {score_tiles[-1].numel()} scores for {pred_tiles[-1].shape[0]} predicted lines")
-            gt_tiles.append(self._checked_lines(target["lines"], 'targets[b]["lines"]'))
+                raise ValueError(f'preds[{b}]["scores"]: got {score_tiles[-1].numel()} scores for '
+                                 f"{pred_tiles[-1].shape[0]} predicted lines")
+            _check_finite(score_tiles[-1], f'preds[{b}]["scores"]', "line")
+            gt_tiles.append(self._checked_lines(target["lines"], f'targets[{b}]["lines"]'))
             if self.use_mask:
                 _checked_mask(target)
         pred_lines, gt_lines = self._resampled(pred_tiles), self._resampled(gt_tiles)
@@ -203,6 +206,15 @@ def _cat_or_empty(state: list[Tensor] | Tensor, empty_shape: tuple[int, ...]) ->
     if isinstance(state, list) and not state:
         return torch.zeros(empty_shape, dtype=torch.float64)
     return dim_zero_cat(state)
+
+
+def _check_finite(values: Tensor, what: str, axes: str) -> None:
+    """ValueError naming ``what`` and the index of its first NaN or infinite entry (axes: index names)."""
+    if values.is_floating_point() and not bool(torch.isfinite(values).all()):
+        first = (~torch.isfinite(values)).nonzero()[0].tolist()
+        value = values[tuple(first)].item()
+        raise ValueError(f"{what} holds {value} at [{', '.join(map(str, first))}] ({axes}); CenterlineAP needs "
+                         f"finite coordinates and scores")
 
 
 def _checked_mask(target: dict[str, Tensor]) -> Tensor:

@@ -204,13 +204,19 @@ def _coarse_chamfer_lower_bound(pred: Tensor, gt: Tensor, pred_index: Tensor, gt
         return (lines[:, 1:] - lines[:, :-1]).norm(dim=-1).amax(1) * max_gap
 
     coarse_index = coarse_index.to(pred.device)
-    # float32 is ~2x faster; its error (~1e-7 relative) is covered by the caller's margin. Pairs go
-    # last, (2, C, K): with only C ~ 6-34 coarse points, a pair-major layout would leave the
-    # elementwise kernels running over tiny inner dimensions.
+    # float32 is ~2x faster; its error (~1e-7 relative) is covered by the caller's margin. Coordinates are
+    # taken relative to each pair's own origin (its GT's first point) in float64 first, so the float32
+    # values are pair-sized whatever the frame: UTM-sized coordinates (5e5 m) would otherwise round by
+    # centimetres and prune true matches near the threshold. Pairs go last, (2, C, K): with only
+    # C ~ 6-34 coarse points, a pair-major layout would leave the elementwise kernels running over
+    # tiny inner dimensions.
+    origin = gt[gt_index, 0].T.unsqueeze(1)  # (2, 1, K) float64
+
     def coordinates(lines: Tensor, index: Tensor) -> Tensor:
         # row gather, then one transposing copy: far cheaper than gathering along the last dim
-        coarse = lines[:, coarse_index].float().transpose(1, 2).reshape(len(lines), -1)
-        return coarse.index_select(0, index).T.contiguous().view(2, len(coarse_index), -1)
+        coarse = lines[:, coarse_index].transpose(1, 2).reshape(len(lines), -1)
+        relative = coarse.index_select(0, index).T.contiguous().view(2, len(coarse_index), -1)
+        return relative.sub_(origin).float()
 
     pred_x, pred_y = coordinates(pred, pred_index)
     gt_x, gt_y = coordinates(gt, gt_index)
@@ -302,7 +308,7 @@ def match_pairs(pred: Tensor, gt: Tensor, pred_index: Tensor, gt_index: Tensor, 
             if pred_index.numel() == 0:
                 break
             lower_bound = _coarse_chamfer_lower_bound(pred, gt, pred_index, gt_index, step)
-            # the margin absorbs the float32 rounding of the bound (relative 1e-7 of tile-sized coordinates)
+            # the margin absorbs the float32 rounding of the bound (relative 1e-7 of pair-relative coordinates)
             close = lower_bound <= max_distance + _BOUND_MARGIN
             pred_index, gt_index = pred_index[close], gt_index[close]
     distance, pred_nearest, gt_nearest = _exact_chamfer_pairs(pred, gt, pred_index, gt_index, pred_valid, gt_valid)
