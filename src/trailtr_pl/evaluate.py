@@ -11,6 +11,7 @@ Prints plain, directed and masked Chamfer AP, writes ``metrics.json`` into the r
 from __future__ import annotations
 
 import json
+import sys
 import time
 from functools import partial
 from pathlib import Path
@@ -22,9 +23,11 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from torch import nn
 from tqdm import tqdm
 
+from trailtr_pl.errors import ConfigError, DatasetConfigError
 from trailtr_pl.lit_module import predictions_in_metres
 from trailtr_pl.metrics import CenterlineAP
 from trailtr_pl.prepare import prepare_from_config
+from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
 # Settings that define the network's input; a checkpoint's values win over the current config's.
 GRID_KEYS = ("bins", "speed_channel", "sigma", "normalise", "min_speed_mps", "min_footprint_m", "tile_width_m",
@@ -39,7 +42,8 @@ def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, dict[str, Any]]:
         net, run_config = load_net(cfg.ckpt)
         return net, {k: run_config["data"][k] for k in GRID_KEYS if k in run_config["data"]}
     if cfg.model.get("criterion") is not None:
-        raise ValueError("evaluate needs ckpt=PATH for a learned model (only model=rule_based runs without one)")
+        raise ConfigError("ckpt: missing; evaluate needs ckpt=PATH for a learned model (only model=rule_based runs "
+                          "without one)")
     net = instantiate(cfg.model.net).eval()
     return net, {k: cfg.data[k] for k in GRID_KEYS if k in cfg.data}
 
@@ -53,6 +57,11 @@ def tile_ap(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor]) -> f
 
 def evaluate(cfg: DictConfig) -> dict[str, float]:
     start = time.perf_counter()
+    check_grid(cfg)
+    check_loader(cfg)
+    check_split(cfg, allowed=("val", "test"))
+    integer(cfg, "example_tiles", minimum=0)
+    integer(cfg, "max_tiles", minimum=1, allow_none=True)
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     net, grid_settings = load_evaluated_net(cfg)
@@ -69,12 +78,12 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
     datamodule.setup("validate" if split == "val" else "test")
     loader = datamodule.val_dataloader() if split == "val" else datamodule.test_dataloader()
     if not loader:
-        raise ValueError(f"dataset {cfg.dataset.name!r} has no {split!r} split")
+        raise DatasetConfigError(f"dataset {cfg.dataset.name!r} has no {split!r} split")
 
     tile_size = (float(data_cfg.tile_width_m), float(data_cfg.tile_height_m))
     metric = CenterlineAP(directed=True, use_mask=True, mask_resolution=float(data_cfg.resolution_m)).to(device)
     ranked: list[tuple[float, dict[str, Any]]] = []
-    seen = 0
+    seen = tiles_with_gt = 0
     with torch.no_grad():
         for batch in tqdm(loader, desc=f"evaluate {cfg.dataset.name}/{split}", unit="batch"):
             preds = predictions_in_metres(net(batch["grid"].to(device)), tile_size)
@@ -88,10 +97,12 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
                                                            "pred": {k: v.cpu().numpy() for k, v in pred.items()},
                                                            "meta": batch["meta"][i]}))
             seen += len(preds)
+            tiles_with_gt += sum(int(len(lines) > 0) for lines in batch["gt_points"])
             if cfg.max_tiles is not None and seen >= cfg.max_tiles:
                 break
     results = {k: float(v) for k, v in metric.compute().items()}
-    results["tiles"] = seen
+    results["tiles"], results["tiles_with_gt"] = seen, tiles_with_gt
+    check_ground_truth(results, where=f"{cfg.dataset.name}/{split}")
     wall = time.perf_counter() - start
 
     print(format_results(results, title=f"{cfg.dataset.name}/{split}, {seen} tiles"))
@@ -105,6 +116,19 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
     return results
 
 
+def check_ground_truth(results: dict[str, float], *, where: str) -> None:
+    """Refuse an AP without any GT line (it is 0 whatever the model does); warn when most tiles have none."""
+    tiles, with_gt = int(results["tiles"]), int(results["tiles_with_gt"])
+    if results["num_gt"] == 0:
+        raise DatasetConfigError(f"{where}: no ground-truth lane in any of its {tiles} tiles, so AP would be 0 "
+                                 f"whatever the model predicts. Does the dataset have lanes.geojson, and do its "
+                                 f"trails drive on those lanes (same frame, yaw-matched)? Lanes without trail "
+                                 f"support are dropped (data.min_support_fraction)")
+    if with_gt < tiles / 2:
+        print(f"warning: {where}: only {with_gt} of {tiles} tiles have a ground-truth lane; the AP describes "
+              f"those few (are the trails on their lanes?)", file=sys.stderr)
+
+
 def format_results(results: dict[str, float], title: str) -> str:
     rows = [("plain", ""), ("directed", "_directed"), ("masked", "_masked")]
     header = f"{'AP (%)':<10}{'mean':>8}{'@0.5':>8}{'@1.0':>8}{'@1.5':>8}"
@@ -114,7 +138,8 @@ def format_results(results: dict[str, float], title: str) -> str:
             continue
         values = [results[f"AP{suffix}"]] + [results[f"AP{suffix}@{t}"] for t in ("0.5", "1.0", "1.5")]
         lines.append(f"{name:<10}" + "".join(f"{100 * v:>8.1f}" for v in values))
-    lines.append(f"GT lines {int(results['num_gt'])}, predictions {int(results['num_pred'])}")
+    gt_tiles = f" in {int(results['tiles_with_gt'])} of {int(results['tiles'])} tiles" if "tiles_with_gt" in results else ""
+    lines.append(f"GT lines {int(results['num_gt'])}{gt_tiles}, predictions {int(results['num_pred'])}")
     return "\n".join(lines)
 
 

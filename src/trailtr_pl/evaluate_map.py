@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from trailtr_pl.data.support import filter_supported_lanes
+from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.format import LANES_FILE, TRAILS_FILE, read_dataset, read_lanes
 from trailtr_pl.mapping.map_metric import MapMetricSettings, f1_score, map_metrics
 
@@ -51,9 +52,16 @@ def run(cfg: Any) -> dict[str, float]:
     settings = MapMetricSettings(tol_m=float(cfg.tol_m), max_angle_deg=float(cfg.max_angle_deg),
                                  end_window_m=float(cfg.end_window_m), slack_m=float(cfg.slack_m))
     pred, gt = read_lanes(_lanes_path(cfg.pred)), read_lanes(_lanes_path(cfg.gt))
+    if not gt:
+        raise DatasetConfigError(f"gt={cfg.gt}: holds no lane; precision and recall against no ground truth mean "
+                                 f"nothing")
     scores = map_metrics(pred, gt, settings=settings)
     if cfg.supported_only:
         driven = supported_subset(cfg.gt, gt, min_support_fraction=float(cfg.min_support_fraction))
+        if not driven:
+            raise DatasetConfigError(f"gt={cfg.gt}: none of its {len(gt)} lanes is driven by its trails, so recall "
+                                     f"over driven lanes is undefined (are the trails on their lanes? "
+                                     f"supported_only=false measures against every lane)")
         against_driven = map_metrics(pred, driven, settings=settings)
         for key in ("recall", "topo_recall", "gt_km", "gt_lanes", "gt_links"):
             scores[key] = against_driven[key]
