@@ -106,9 +106,13 @@ def run(cfg: Any) -> list[dict[str, Any]]:
 
 
 def check_settings(cfg: Any) -> None:
-    """The checks that need no data, before any work: ``out`` is set and is not a file."""
+    """The checks that need no data, before any work: the settings, ``out`` is set and is not a file."""
     from omegaconf import OmegaConf
 
+    from trailtr_pl.settings import check_grid, check_predict
+
+    check_grid(cfg)
+    check_predict(cfg)
     if OmegaConf.is_missing(cfg, "out") or not cfg.out:
         raise ConfigError("out: missing; pass out=DIR, the folder the map is written to")
     if Path(cfg.out).exists() and not Path(cfg.out).is_dir():

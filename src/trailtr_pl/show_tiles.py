@@ -93,7 +93,12 @@ def show_tiles(cfg: Any) -> list[Path]:
     from hydra.utils import instantiate
 
     from trailtr_pl.prepare import prepare_from_config
+    from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
+    check_grid(cfg)
+    check_loader(cfg)
+    check_split(cfg)
+    integer(cfg, "n", minimum=1)
     datamodule = instantiate(cfg.data, prepare_fn=partial(prepare_from_config, cfg))
     datamodule.prepare_data()
     datamodule.setup("fit" if cfg.split in ("train", "val") else "test")

@@ -27,6 +27,7 @@ from trailtr_pl.config import CONF_DIR
 from trailtr_pl.errors import RunInterrupted
 from trailtr_pl.interrupt import stop_on_signals, stop_requested
 from trailtr_pl.prepare import prepare_from_config
+from trailtr_pl.settings import check_train
 
 
 def build_datamodule(cfg: DictConfig) -> L.LightningDataModule:
@@ -98,6 +99,7 @@ def run_config(cfg: DictConfig, resolve: bool = True) -> dict[str, Any]:
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the configured model; write ``metrics.json`` into the run folder."""
     start = time.perf_counter()
+    check_train(cfg)
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     L.seed_everything(cfg.seed, workers=True)
