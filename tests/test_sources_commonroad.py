@@ -130,3 +130,22 @@ def test_missing_root_and_unknown_scenario(tmp_path):
     (tmp_path / "A.xml").write_text(SCENARIO)
     with pytest.raises(RawDataNotFoundError, match="'B'"):
         CommonRoadSource(root=str(tmp_path), scenarios=["B"]).scenario_files()
+
+
+def test_same_stem_in_two_folders_both_convert(tmp_path):
+    """``a/X.xml`` and ``b/X.xml``: two datasets with distinct names and recordings (one was lost before)."""
+    raw = tmp_path / "raw"
+    for folder, x in (("a", "0"), ("b", "100")):
+        (raw / folder).mkdir(parents=True)
+        (raw / folder / "DEU_Test-1_1_T-1.xml").write_text(SCENARIO.replace("<x>0</x>", f"<x>{x}</x>", 1))
+    (raw / "DEU_Other-1_1_T-1.xml").write_text(SCENARIO)
+    out = tmp_path / "out"
+    CommonRoadSource(root=str(raw)).build(out)
+    folders = find_datasets(out)
+    assert [f.name for f in folders] == ["DEU_Other-1_1_T-1", "a__DEU_Test-1_1_T-1", "b__DEU_Test-1_1_T-1"]
+    datasets = [read_dataset(f) for f in folders]
+    assert [d.meta.name for d in datasets] == ["DEU_Test-1_1_T-1", "a__DEU_Test-1_1_T-1", "b__DEU_Test-1_1_T-1"]
+    assert datasets[1].trails["recording"].unique().tolist() == ["a__DEU_Test-1_1_T-1"]
+    assert datasets[1].lanes[0].points[0, 0] != datasets[2].lanes[0].points[0, 0]
+    assert len(CommonRoadSource(root=str(raw), scenarios=["DEU_Test-1_1_T-1"]).scenario_files()) == 2
+    assert len(CommonRoadSource(root=str(raw), scenarios=["b/DEU_Test-1_1_T-1"]).scenario_files()) == 1

@@ -144,17 +144,21 @@ def parse_scenario(path: Path) -> ET.Element:
     return root
 
 
-def convert_commonroad_scenario(path: Path) -> tuple[DatasetMeta, pd.DataFrame, list[Lane]]:
-    """Meta, trails and lanes of one scenario file, in the scenario's own planar frame."""
+def convert_commonroad_scenario(path: Path, *, name: str | None = None) -> tuple[DatasetMeta, pd.DataFrame, list[Lane]]:
+    """Meta, trails and lanes of one scenario file, in the scenario's own planar frame.
+
+    ``name`` (default: the benchmark id, else the file stem) names the dataset and its recording.
+    """
     path = Path(path)
     root = parse_scenario(path)
-    scenario = root.get("benchmarkID") or path.stem
+    benchmark = root.get("benchmarkID") or path.stem
+    scenario = name or benchmark
     try:
         dt = float(root.get("timeStepSize"))
     except (TypeError, ValueError) as error:
         raise RawDataError(file=path, record="commonRoad", message=f"bad timeStepSize {root.get('timeStepSize')!r}") from error
     meta = DatasetMeta(
-        name=scenario, frame="local", lefthand=scenario[:3] in LEFTHAND_COUNTRIES, origin=(0.0, 0.0),
+        name=scenario, frame="local", lefthand=benchmark[:3] in LEFTHAND_COUNTRIES, origin=(0.0, 0.0),
         source=SOURCE_NAME, description=f"CommonRoad scenario {scenario} ({root.get('source', 'unknown source')})",
         extra={"has_ego": False, "commonroad_version": root.get("commonRoadVersion", ""), "dt": dt},
     )
@@ -162,11 +166,22 @@ def convert_commonroad_scenario(path: Path) -> tuple[DatasetMeta, pd.DataFrame, 
     return meta, trails, read_lanelets(root, file=path)
 
 
-def convert_commonroad_file(task: tuple[Path, Path]) -> Path:
-    """Convert one scenario file and write it to ``out_dir/<file stem>``; returns that folder."""
-    path, out_dir = task
-    meta, trails, lanes = convert_commonroad_scenario(path)
-    return write_dataset(out_dir / path.stem, meta, trails, lanes)
+def convert_commonroad_file(task: tuple[Path, Path, str | None]) -> Path:
+    """Convert one scenario file and write it to ``out_dir/<name or file stem>``; returns that folder."""
+    path, out_dir, name = task
+    meta, trails, lanes = convert_commonroad_scenario(path, name=name)
+    return write_dataset(out_dir / (name or path.stem), meta, trails, lanes)
+
+
+def scenario_names(files: list[Path], root: Path) -> list[str | None]:
+    """None (the stem will do) for a file whose stem is unique under ``root``; else a name from its path.
+
+    ``a/X.xml`` and ``b/X.xml`` become ``a__X`` and ``b__X``: both convert, into separate folders and
+    recordings, instead of one overwriting the other.
+    """
+    stems = [path.stem for path in files]
+    return [None if stems.count(path.stem) == 1 else "__".join(path.relative_to(root).with_suffix("").parts)
+            for path in files]
 
 
 class CommonRoadSource:
@@ -178,17 +193,27 @@ class CommonRoadSource:
         self.workers = int(workers)
 
     def scenario_files(self) -> list[Path]:
+        """The scenario files, sorted; ``scenarios`` entries match a file stem (every file of that stem) or
+        a path below ``root`` without ``.xml`` (``a/X``)."""
         root = require_dir(self.root, dataset="CommonRoad", layout=COMMONROAD_LAYOUT)
-        found = {p.stem: p for p in sorted(root.rglob("*.xml"))}
-        wanted = self.scenarios if self.scenarios is not None else list(found)
-        absent = [name for name in wanted if name not in found]
-        if absent:
-            raise RawDataNotFoundError(dataset=f"CommonRoad scenario {absent[0]!r}", path=root / f"{absent[0]}.xml",
-                                       layout=COMMONROAD_LAYOUT)
-        if not wanted:
+        files = sorted(root.rglob("*.xml"))
+        if self.scenarios is None:
+            chosen = files
+        else:
+            def matches(path: Path, name: str) -> bool:
+                return name in (path.stem, path.relative_to(root).with_suffix("").as_posix())
+
+            absent = [name for name in self.scenarios if not any(matches(path, name) for path in files)]
+            if absent:
+                raise RawDataNotFoundError(dataset=f"CommonRoad scenario {absent[0]!r}",
+                                           path=root / f"{absent[0]}.xml", layout=COMMONROAD_LAYOUT)
+            chosen = [path for path in files if any(matches(path, name) for name in self.scenarios)]
+        if not chosen:
             raise RawDataNotFoundError(dataset="CommonRoad (no .xml scenarios found)", path=root, layout=COMMONROAD_LAYOUT)
-        return [found[name] for name in wanted]
+        return chosen
 
     def build(self, out_dir: Path) -> None:
-        tasks = [(path, Path(out_dir)) for path in self.scenario_files()]
+        files = self.scenario_files()
+        names = scenario_names(files, self.root.expanduser())
+        tasks = [(path, Path(out_dir), name) for path, name in zip(files, names, strict=True)]
         map_recordings(convert_commonroad_file, tasks, workers=self.workers, label="commonroad")
