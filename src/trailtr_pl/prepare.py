@@ -3,7 +3,10 @@
 Each split of a preset is either a *source* (a ``_target_`` whose object has ``build(out_dir)``) or
 ``{path: DIR}``, an existing trail dataset folder used as is. Sources are built once into
 ``<cache_dir>/<name>-<split>-<hash>``, where the hash covers the split's fully resolved config (sensor
-preset, seeds and all), so changing any setting builds a new dataset and a second run reuses the first.
+preset, seeds and all) and, for converters of real data, the raw files they read: the relative path,
+size and modification time of every file under each ``root`` (or ``*_root``) folder of the spec (no
+hashing of contents). Changing any setting, or adding, deleting or rewriting a raw file, builds a new
+dataset; a second run with the same of both reuses the first. ``rebuild=true`` rebuilds regardless.
 A build goes to a temporary folder that is renamed into place only when complete: an interrupted build
 never leaves a folder that a later run would take as done.
 """
@@ -26,20 +29,64 @@ CACHE_VERSION = "1"
 SPLITS = ("train", "val", "test")
 
 
-def split_cache_key(split_spec: Mapping[str, Any]) -> str:
-    """Short, stable hash of a resolved split config (plain dicts/lists/scalars)."""
-    blob = json.dumps({"cache_version": CACHE_VERSION, "spec": split_spec}, sort_keys=True, default=str)
+def raw_roots(spec: Any) -> list[Path]:
+    """Every existing folder or file named by a ``root`` / ``*_root`` key anywhere in a resolved spec."""
+    found: list[Path] = []
+    if isinstance(spec, Mapping):
+        for key, value in spec.items():
+            if (key == "root" or str(key).endswith("_root")) and isinstance(value, str | Path):
+                path = Path(value).expanduser()
+                if path.exists() and path not in found:
+                    found.append(path)
+            else:
+                found += [p for p in raw_roots(value) if p not in found]
+    elif isinstance(spec, list | tuple):
+        for value in spec:
+            found += [p for p in raw_roots(value) if p not in found]
+    return found
+
+
+def raw_manifest(roots: Iterable[Path]) -> list[tuple[str, str, int, int]]:
+    """(root, relative path, size, mtime in ns) of every non-hidden file under the roots, sorted."""
+    import os
+
+    rows = []
+    for root in roots:
+        if root.is_file():
+            stat = root.stat()
+            rows.append((str(root), "", stat.st_size, stat.st_mtime_ns))
+            continue
+        for current, subdirs, files in os.walk(root):
+            subdirs[:] = [d for d in subdirs if not d.startswith(".")]
+            for name in files:
+                if not name.startswith("."):
+                    path = Path(current) / name
+                    stat = path.stat()
+                    rows.append((str(root), path.relative_to(root).as_posix(), stat.st_size, stat.st_mtime_ns))
+    return sorted(rows)
+
+
+def split_cache_key(split_spec: Mapping[str, Any], manifest: list[tuple[str, str, int, int]] | None = None) -> str:
+    """Short, stable hash of a resolved split config (plain dicts/lists/scalars) and its raw-file manifest.
+
+    An empty manifest (simulated sources, which read no raw files) leaves the key as the config's alone.
+    """
+    content: dict[str, Any] = {"cache_version": CACHE_VERSION, "spec": split_spec}
+    if manifest:
+        content["raw_files"] = manifest
+    blob = json.dumps(content, sort_keys=True, default=str)
     return hashlib.sha1(blob.encode()).hexdigest()[:10]
 
 
 def split_cache_dir(cache_dir: str | Path, name: str, split: str, split_spec: Mapping[str, Any]) -> Path:
-    return Path(cache_dir) / f"{name}-{split}-{split_cache_key(split_spec)}"
+    manifest = raw_manifest(raw_roots(split_spec))
+    return Path(cache_dir) / f"{name}-{split}-{split_cache_key(split_spec, manifest)}"
 
 
-def _build_split(spec: Mapping[str, Any], target: Path, log: Callable[[str], None]) -> None:
+def _build_split(spec: Mapping[str, Any], target: Path, log: Callable[[str], None], *, replace: bool = False) -> None:
     from hydra.utils import instantiate
 
-    with atomic_directory(target, replace=False) as tmp:
+    with atomic_directory(target, replace=replace) as tmp:
         start = time.perf_counter()
         source = instantiate(dict(spec), _convert_="all")
         source.build(tmp)
@@ -51,7 +98,7 @@ def _build_split(spec: Mapping[str, Any], target: Path, log: Callable[[str], Non
 
 def prepare_dataset(*, name: str, splits: Mapping[str, Mapping[str, Any] | None], cache_dir: str | Path,
                     build: bool = True, only: Iterable[str] | None = None,
-                    log: Callable[[str], None] = print) -> dict[str, list[Path]]:
+                    log: Callable[[str], None] = print, rebuild: bool = False) -> dict[str, list[Path]]:
     """Build or reuse every split and return the trail dataset folders of each.
 
     Args:
@@ -61,6 +108,7 @@ def prepare_dataset(*, name: str, splits: Mapping[str, Mapping[str, Any] | None]
         build: if False, a split missing from the cache is an error instead of being built (used by
             ``setup`` on every process, after ``prepare_data`` has built on one).
         only: restrict to these split names.
+        rebuild: build every source split again, replacing its cache folder.
     """
     from trailtr_pl.format import find_datasets
 
@@ -79,7 +127,10 @@ def prepare_dataset(*, name: str, splits: Mapping[str, Mapping[str, Any] | None]
             where = folder
         elif "_target_" in spec:
             where = split_cache_dir(cache_dir, name, split, spec)
-            if where.is_dir():
+            if rebuild and build:
+                log(f"[prepare] {name}/{split}: rebuilding {spec['_target_']} (rebuild=true)")
+                _build_split(spec, where, log, replace=True)
+            elif where.is_dir():
                 log(f"[prepare] {name}/{split}: using cache {where}")
             elif build:
                 log(f"[prepare] {name}/{split}: building {spec['_target_']}")
@@ -131,7 +182,7 @@ def prepare_from_config(cfg: Any, build: bool = True, only: Iterable[str] | None
 
     dataset = OmegaConf.to_container(cfg.dataset, resolve=True)
     return prepare_dataset(name=dataset["name"], splits=dataset.get("splits") or {}, cache_dir=cfg.paths.cache_dir,
-                           build=build, only=only)
+                           build=build, only=only, rebuild=bool(cfg.get("rebuild", False)))
 
 
 def prepare(cfg: Any) -> dict[str, dict[str, Any]]:
