@@ -38,11 +38,17 @@ def hydra_entry(config_name: str, task: Callable[[Any], Any]) -> None:
 
 def exit_on_user_errors(task: Callable[..., Any], *args: Any) -> Any:
     """``task(*args)``; a user error (``user_errors``) becomes one ``error:`` line and exit code 2, an
-    interruption (``RunInterrupted``) one ``error: interrupted ...`` line and exit code 128 + its signal."""
+    interruption (SIGTERM, Ctrl+C: ``RunInterrupted``) one ``error: interrupted ...`` line and exit code
+    128 + its signal, after the task's own cleanup ran."""
     from trailtr_pl.errors import RunInterrupted
+    from trailtr_pl.interrupt import raise_on_signals
 
     try:
-        return task(*args)
+        with raise_on_signals():
+            return task(*args)
+    except KeyboardInterrupt:
+        print("error: interrupted by SIGINT (Ctrl+C); its temporary folders were removed", file=sys.stderr)
+        raise SystemExit(130) from None
     except user_errors() as error:
         print(f"error: {error}", file=sys.stderr)
         raise SystemExit(2) from None

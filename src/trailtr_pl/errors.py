@@ -30,5 +30,7 @@ class RunInterrupted(Exception):
         self.signum, self.step, self.checkpoint, self.hint = int(signum), step, checkpoint, hint
         self.exit_code = 128 + self.signum
         at = f" at step {step}" if step is not None else ""
-        saved = f"; checkpoint written to {checkpoint}" if checkpoint is not None else "; no checkpoint written"
+        saved = ""
+        if step is not None:
+            saved = f"; checkpoint written to {checkpoint}" if checkpoint is not None else "; no checkpoint written"
         super().__init__(f"interrupted by {signal.Signals(self.signum).name}{at}{saved}{'; ' + hint if hint else ''}")

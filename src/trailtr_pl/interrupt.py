@@ -64,6 +64,28 @@ def stop_on_signals(signals: Sequence[int] = (signal.SIGTERM, signal.SIGINT), *,
         _requested.clear()
 
 
+@contextmanager
+def raise_on_signals(signals: Sequence[int] = (signal.SIGTERM,)) -> Iterator[None]:
+    """Inside: ``signals`` raise RunInterrupted where the program is, so ``finally`` blocks and context
+    managers (temporary and staging folders) clean up as they do for Ctrl+C; restored after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        signal.signal(signum, signal.SIG_DFL)  # a second one ends the process at once
+        raise RunInterrupted(signum=signum, hint="its temporary folders were removed; run the command again")
+
+    previous = {signum: signal.getsignal(signum) for signum in signals}
+    for signum in signals:
+        signal.signal(signum, interrupt)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+
+
 def save_checkpoint_atomically(trainer: L.Trainer, path: Path) -> Path:
     """``trainer.save_checkpoint`` to ``path`` via a sibling file renamed into place (every rank calls it)."""
     partial = path.with_name(f".{path.name}.part")

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
+from trailtr_pl.atomic import scratch_directory
 from trailtr_pl.data.dataset import RasterSettings
 from trailtr_pl.errors import ConfigError, OutputTargetError
 from trailtr_pl.mapping.lane_graph import GraphSettings
@@ -94,7 +94,7 @@ def run(cfg: Any) -> list[dict[str, Any]]:
     for folder, out, update in plan_outputs(cfg, folders):
         out.parent.mkdir(parents=True, exist_ok=True)
         # The bucketed segments can be as large as the trails; keep them on the output's disk.
-        with tempfile.TemporaryDirectory(prefix=f".{out.name}.segments-", dir=out.parent) as scratch:
+        with scratch_directory(out.parent, f".{out.name}.segments-") as scratch:
             blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=settings.tiling.block_m,
                                      min_speed_mps=float(data.get("min_speed_mps", 1.0)),
                                      rows_per_chunk=int(cfg.trail_chunk_rows), progress=bool(cfg.progress))

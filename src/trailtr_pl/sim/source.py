@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from trailtr_pl.atomic import scratch_directory
 from trailtr_pl.format import DatasetMeta, write_dataset
 from trailtr_pl.sim.build_town import recording_name, run_seeds, simulate_town
 from trailtr_pl.sim.fleet import record_fleet
@@ -70,8 +71,9 @@ class SimTownSource:
     def build_town(self, town: TownSpec, folder: Path) -> dict[str, float]:
         """Simulate, record and write one town's dataset folder; returns wall-clock seconds per stage."""
         seeds = run_seeds(town, self.seed)
-        with tempfile.TemporaryDirectory(prefix="trailtr-sim-") as workdir:
-            sim = simulate_town(town, workdir=Path(workdir), seed=self.seed, log=self.log)
+        # pid-named, so a later build removes the folders of killed ones (see trailtr_pl.atomic)
+        with scratch_directory(tempfile.gettempdir(), "trailtr-sim-") as workdir:
+            sim = simulate_town(town, workdir=workdir, seed=self.seed, log=self.log)
         seconds = dict(sim.seconds)
         start = time.perf_counter()
         recorded = record_fleet(sim.vehicles, num_egos=self.num_egos, sensor_range_m=self.sensor_range_m,
