@@ -13,3 +13,14 @@ split: val
 example_tiles: 0
 # Cap on tiles (null: all), for a quick look at a large split.
 max_tiles: null
+hydra:
+  help:
+    app_name: python -m trailtr_pl.evaluate
+    header: |
+      == python -m trailtr_pl.evaluate ==
+      Tile-level Centerline AP (plain, directed, masked) of a checkpoint (ckpt=PATH) or of
+      model=rule_based on a split (split=val|test) of any dataset preset or trail-format folder
+      (dataset=folder dataset.path=DIR).
+
+      Override any key as key=value; keys not in the config need a + prefix (+trainer.max_steps=5).
+      Quote values with spaces or non-ASCII characters for Hydra and the shell: 'dataset.path="/my data"'.

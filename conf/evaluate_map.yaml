@@ -16,3 +16,13 @@ slack_m: 5.0
 # false: against every lane of the map, driven or not. Precision always counts every GT lane.
 supported_only: true
 min_support_fraction: 0.5
+hydra:
+  help:
+    app_name: python -m trailtr_pl.evaluate_map
+    header: |
+      == python -m trailtr_pl.evaluate_map ==
+      Whole-map geometric and topological precision/recall/F1 of a predicted map (pred=DIR or
+      lanes.geojson) against a trail dataset's lanes (gt=DIR).
+
+      Override any key as key=value; keys not in the config need a + prefix (+trainer.max_steps=5).
+      Quote values with spaces or non-ASCII characters for Hydra and the shell: 'dataset.path="/my data"'.

@@ -20,3 +20,14 @@ trail_chunk_rows: 200000   # trails.parquet is streamed in chunks of this many r
 device: cpu                # cpu or cuda
 devices: 1                 # > 1: that many processes (GPUs with device=cuda), one region each, merged at the end
 progress: true
+hydra:
+  help:
+    app_name: python -m trailtr_pl.predict
+    header: |
+      == python -m trailtr_pl.predict ==
+      Infer a whole-area driving map from trails: ckpt=PATH (or model=rule_based) dataset=... out=DIR.
+      out must be new, empty or an earlier map of this tool; it is never an input dataset.
+      update=OLD_MAP re-infers only changed tiles.
+
+      Override any key as key=value; keys not in the config need a + prefix (+trainer.max_steps=5).
+      Quote values with spaces or non-ASCII characters for Hydra and the shell: 'dataset.path="/my data"'.

@@ -29,3 +29,14 @@ model_in_channels: ${in_channels:${bins},${speed_channel}}
 ckpt_path: null
 # Evaluate the best checkpoint on the test split after training.
 test: false
+hydra:
+  help:
+    app_name: python -m trailtr_pl.train
+    header: |
+      == python -m trailtr_pl.train ==
+      Train TrailTR (or fit nothing for model=rule_based) on a dataset preset; writes checkpoints and
+      metrics.json into the run folder. A kill (SIGTERM, Ctrl+C) writes checkpoints/last.ckpt and
+      prints the command that resumes with ckpt_path=last.
+
+      Override any key as key=value; keys not in the config need a + prefix (+trainer.max_steps=5).
+      Quote values with spaces or non-ASCII characters for Hydra and the shell: 'dataset.path="/my data"'.

@@ -54,3 +54,12 @@ def test_gt_summary_user_errors_are_one_line(tmp_path, capsys, case, tiny_town):
         main([str(path)])
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.startswith(f"error: {path}")
+
+
+def test_help_describes_the_entry_point():
+    """``--help`` used to open with "cli is powered by Hydra"."""
+    result = _run("trailtr_pl.predict", "--help")
+    assert result.returncode == 0
+    first, second = result.stdout.splitlines()[:2]
+    assert first == "== python -m trailtr_pl.predict ==" and "whole-area driving map" in second
+    assert "powered by Hydra" not in first
