@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -102,3 +105,54 @@ def test_corrupt_annotations_name_the_file(tmp_path):
     (log / "city_SE3_egovehicle.feather").write_bytes(b"not feather")
     with pytest.raises(RawDataError, match="city_SE3_egovehicle.feather"):
         AV2Source(root=str(tmp_path)).build(tmp_path / "out")
+
+
+def _copy_log(log: str, to: Path) -> Path:
+    shutil.copytree(AV2_ROOT / log, to)
+    return to
+
+
+SENSOR_LOG = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede"
+
+
+@needs_real
+def test_annotations_with_ego_are_read_and_the_ego_rows_dropped(tmp_path):
+    """The scenario-mining name: boxes in ``annotations_with_ego.feather`` plus an EGO_VEHICLE row per sweep."""
+    import pandas as pd
+
+    from trailtr_pl.sources.av2_sensor import convert_av2_sensor_log
+
+    plain = _copy_log(SENSOR_LOG, tmp_path / "plain" / SENSOR_LOG)
+    mined = _copy_log(SENSOR_LOG, tmp_path / "mined" / SENSOR_LOG)
+    boxes = pd.read_feather(mined / "annotations.feather")
+    ego = boxes.drop_duplicates("timestamp_ns").assign(
+        track_uuid="ego", category="EGO_VEHICLE", length_m=4.9, width_m=2.0, tx_m=0.0, ty_m=0.0, tz_m=0.0,
+        qw=1.0, qx=0.0, qy=0.0, qz=0.0)
+    pd.concat([boxes, ego], ignore_index=True).to_feather(mined / "annotations_with_ego.feather")
+    (mined / "annotations.feather").unlink()
+    _, expected, _ = convert_av2_sensor_log(plain)
+    meta, trails, lanes = convert_av2_sensor_log(mined)
+    objects = trails[trails["kind"] == "object"]
+    assert len(objects) == (expected["kind"] == "object").sum() and not objects["trail_id"].str.endswith(":ego").any()
+    ego_rows = trails[trails["kind"] == "ego"]
+    np.testing.assert_allclose(ego_rows[["x", "y"]], expected[expected["kind"] == "ego"][["x", "y"]])
+    assert ego_rows["length"].iloc[0] == pytest.approx(4.9) and ego_rows["width"].iloc[0] == pytest.approx(2.0)
+    assert [p.name for p in AV2Source(root=str(tmp_path / "mined")).recordings()] == [SENSOR_LOG]
+
+
+@needs_real
+def test_a_log_without_annotations_is_skipped_and_listed(tmp_path):
+    """Before: dropped without a word; and with no usable log at all, "raw data not found"."""
+    root = tmp_path / "raw"
+    _copy_log(SENSOR_LOG, root / SENSOR_LOG)
+    broken = _copy_log("adcf7d18-0510-35b0-a2fa-b4cea13a6d76", root / "no_boxes")
+    (broken / "annotations.feather").unlink()
+    skipped = AV2Source(root=str(root)).build(tmp_path / "out")
+    assert [Path(s["recording"]).name for s in skipped] == ["no_boxes"]
+    assert "lacks annotations.feather or annotations_with_ego.feather" in skipped[0]["reason"]
+    assert [p.name for p in find_datasets(tmp_path / "out")] == [SENSOR_LOG]
+    with pytest.raises(RawDataError, match="strict=true"):
+        AV2Source(root=str(root), strict=True).build(tmp_path / "strict")
+    shutil.rmtree(root / SENSOR_LOG)
+    with pytest.raises(RawDataError, match=r"none is usable: .*no_boxes lacks annotations.feather"):
+        AV2Source(root=str(root)).build(tmp_path / "none")

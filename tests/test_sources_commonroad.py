@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -149,3 +151,25 @@ def test_same_stem_in_two_folders_both_convert(tmp_path):
     assert datasets[1].lanes[0].points[0, 0] != datasets[2].lanes[0].points[0, 0]
     assert len(CommonRoadSource(root=str(raw), scenarios=["DEU_Test-1_1_T-1"]).scenario_files()) == 2
     assert len(CommonRoadSource(root=str(raw), scenarios=["b/DEU_Test-1_1_T-1"]).scenario_files()) == 1
+
+
+def test_one_broken_file_is_skipped_and_listed_not_fatal(tmp_path):
+    """Eight good scenarios and a broken one: eight datasets, the broken file named by its own path."""
+    from trailtr_pl.prepare import prepare_dataset
+
+    raw = tmp_path / "raw"
+    raw.mkdir()
+    for k in range(3):
+        (raw / f"DEU_Good-{k}_1_T-1.xml").write_text(SCENARIO)
+    broken = raw / "DEU_Broken-1_1_T-1.xml"
+    broken.write_text(SCENARIO[:300])
+    spec = {"_target_": "trailtr_pl.sources.commonroad.CommonRoadSource", "root": str(raw), "scenarios": None}
+    log: list[str] = []
+    found = prepare_dataset(name="cr", splits={"train": spec}, cache_dir=tmp_path / "cache", log=log.append)
+    assert len(found["train"]) == 3
+    record = json.loads((found["train"][0].parent / "prepare.json").read_text())
+    [skip] = record["skipped"]
+    assert skip["recording"] == str(broken) and "cannot parse CommonRoad XML" in skip["reason"]
+    assert any(f"skipped {broken}" in line for line in log)
+    with pytest.raises(RawDataError, match=r"DEU_Broken.*strict=true"):
+        CommonRoadSource(root=str(raw), strict=True).build(tmp_path / "strict")

@@ -89,11 +89,24 @@ def _build_split(spec: Mapping[str, Any], target: Path, log: Callable[[str], Non
     with atomic_directory(target, replace=replace) as tmp:
         start = time.perf_counter()
         source = instantiate(dict(spec), _convert_="all")
-        source.build(tmp)
+        skipped = source.build(tmp) or []  # converters return the recordings they skipped
         (tmp / "prepare.json").write_text(json.dumps({"spec": spec, "cache_version": CACHE_VERSION,
-                                                       "build_seconds": round(time.perf_counter() - start, 2)},
+                                                       "build_seconds": round(time.perf_counter() - start, 2),
+                                                       "skipped": list(skipped)},
                                                       indent=2, sort_keys=True, default=str))
     log(f"  built in {time.perf_counter() - start:.1f} s -> {target}")
+    log_skipped(target, log)
+
+
+def log_skipped(folder: Path, log: Callable[[str], None]) -> list[dict[str, str]]:
+    """Print (and return) the recordings the build of a cache folder skipped, from its prepare.json."""
+    try:
+        skipped = json.loads((folder / "prepare.json").read_text()).get("skipped") or []
+    except (OSError, ValueError):
+        return []
+    for skip in skipped:
+        log(f"  skipped {skip.get('recording')}: {skip.get('reason')}")
+    return skipped
 
 
 def prepare_dataset(*, name: str, splits: Mapping[str, Mapping[str, Any] | None], cache_dir: str | Path,
@@ -132,6 +145,7 @@ def prepare_dataset(*, name: str, splits: Mapping[str, Mapping[str, Any] | None]
                 _build_split(spec, where, log, replace=True)
             elif where.is_dir():
                 log(f"[prepare] {name}/{split}: using cache {where}")
+                log_skipped(where, log)
             elif build:
                 log(f"[prepare] {name}/{split}: building {spec['_target_']}")
                 _build_split(spec, where, log)

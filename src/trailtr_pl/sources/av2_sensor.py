@@ -1,7 +1,10 @@
 """Argoverse 2 sensor-dataset log -> trail dataset.
 
 A log folder holds ``annotations.feather`` (3D boxes in the *ego* frame, one sweep every 0.1 s),
-``city_SE3_egovehicle.feather`` (ego poses in the city frame) and ``map/log_map_archive_*.json``.
+``city_SE3_egovehicle.feather`` (ego poses in the city frame) and ``map/log_map_archive_*.json``. The
+AV2 scenario-mining release names the boxes ``annotations_with_ego.feather`` and adds an
+``EGO_VEHICLE`` row per sweep at the ego frame's origin: those rows are the ego itself, whose trail
+comes from the poses as for any log, so they are dropped (their box size becomes the ego's).
 Boxes are moved into the city frame with the ego pose of the same ``timestamp_ns``; the ego trail is
 the pose itself at the annotated sweeps. Coordinates are the AV2 city frame minus ``origin`` (the ego's
 first position rounded to whole metres), kept in meta so the city frame can be restored.
@@ -35,6 +38,9 @@ AV2_VEHICLE_CATEGORIES = {
     "ARTICULATED_BUS": "bus",
     "MOTORCYCLE": "motorcycle",
 }
+ANNOTATION_FILES = ("annotations.feather", "annotations_with_ego.feather")
+POSES_FILE = "city_SE3_egovehicle.feather"
+EGO_CATEGORY = "EGO_VEHICLE"
 POSE_COLUMNS = ("timestamp_ns", "qw", "qx", "qy", "qz", "tx_m", "ty_m", "tz_m")
 BOX_COLUMNS = ("timestamp_ns", "track_uuid", "category", "length_m", "width_m", *POSE_COLUMNS[1:])
 # The AV2 ego frame sits on the rear axle; the Ford Fusion's box centre is about 1.35 m ahead of it
@@ -55,6 +61,14 @@ def _read_feather(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
     return frame
 
 
+def annotations_file(log_dir: Path) -> Path | None:
+    """The log's box annotations (either name), or None."""
+    for name in ANNOTATION_FILES:
+        if (Path(log_dir) / name).is_file():
+            return Path(log_dir) / name
+    return None
+
+
 def _map_archive(log_dir: Path) -> Path:
     archives = sorted((log_dir / "map").glob("log_map_archive_*.json"))
     if not archives:
@@ -72,8 +86,11 @@ def convert_av2_sensor_log(log_dir: Path) -> tuple[DatasetMeta, pd.DataFrame, li
     """Meta, trails (ego + vehicle boxes) and lanes of one sensor log folder."""
     log_dir = Path(log_dir)
     log_id = log_dir.name
-    poses = _read_feather(log_dir / "city_SE3_egovehicle.feather", POSE_COLUMNS)
-    boxes = _read_feather(log_dir / "annotations.feather", BOX_COLUMNS)
+    poses = _read_feather(log_dir / POSES_FILE, POSE_COLUMNS)
+    boxes = _read_feather(annotations_file(log_dir) or log_dir / ANNOTATION_FILES[0], BOX_COLUMNS)
+    ego_boxes = boxes[boxes["category"] == EGO_CATEGORY]
+    ego_length = float(ego_boxes["length_m"].median()) if len(ego_boxes) else EGO_LENGTH_M
+    ego_width = float(ego_boxes["width_m"].median()) if len(ego_boxes) else EGO_WIDTH_M
     boxes = boxes[boxes["category"].isin(list(AV2_VEHICLE_CATEGORIES))]
     poses = poses.drop_duplicates("timestamp_ns").set_index("timestamp_ns").sort_index()
     if poses.empty:
@@ -99,7 +116,7 @@ def convert_av2_sensor_log(log_dir: Path) -> tuple[DatasetMeta, pd.DataFrame, li
     ego_trail = trails_frame(
         trail_id=f"{log_id}:ego", t=(sweeps - t0_ns) * 1e-9, x=ego_xy[:, 0], y=ego_xy[:, 1],
         yaw=ego_yaw, speed=np.nan,
-        width=EGO_WIDTH_M, length=EGO_LENGTH_M, kind="ego", category="car", recording=log_id,
+        width=ego_width, length=ego_length, kind="ego", category="car", recording=log_id,
     )
 
     box_pose = poses.loc[boxes["timestamp_ns"].to_numpy()]

@@ -7,7 +7,7 @@ from typing import Protocol
 
 
 class Source(Protocol):
-    def build(self, out_dir: Path) -> None: ...
+    def build(self, out_dir: Path) -> list[dict[str, str]] | None: ...
 
 
 class CombinedSource:
@@ -22,8 +22,11 @@ class CombinedSource:
             raise ValueError("CombinedSource needs at least one source")
         self.sources = dict(sources)
 
-    def build(self, out_dir: Path) -> None:
+    def build(self, out_dir: Path) -> list[dict[str, str]]:
+        """Build every source; returns the recordings they skipped (see ``parallel.convert_recordings``)."""
+        skipped: list[dict[str, str]] = []
         for name, source in self.sources.items():
             target = Path(out_dir) / name
             target.mkdir(parents=True, exist_ok=True)
-            source.build(target)
+            skipped += source.build(target) or []
+        return skipped

@@ -19,7 +19,7 @@ import pandas as pd
 from trailtr_pl.format import DatasetMeta, Lane, write_dataset
 from trailtr_pl.sources.boundaries import midline
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, require_dir
-from trailtr_pl.sources.parallel import map_recordings
+from trailtr_pl.sources.parallel import convert_recordings
 from trailtr_pl.sources.trail_table import empty_trails, trails_frame
 
 SOURCE_NAME = "trailtr_pl.sources.commonroad/1"
@@ -185,12 +185,17 @@ def scenario_names(files: list[Path], root: Path) -> list[str | None]:
 
 
 class CommonRoadSource:
-    """CommonRoad scenario files under ``root`` (optionally only the named ``scenarios``), one dataset each."""
+    """CommonRoad scenario files under ``root`` (optionally only the named ``scenarios``), one dataset each.
 
-    def __init__(self, *, root: str, scenarios: list[str] | None = None, workers: int = 1) -> None:
+    An unusable file is skipped and listed (``strict=True``: an error); see ``convert_recordings``.
+    """
+
+    def __init__(self, *, root: str, scenarios: list[str] | None = None, workers: int = 1,
+                 strict: bool = False) -> None:
         self.root = Path(root)
         self.scenarios = list(scenarios) if scenarios is not None else None
         self.workers = int(workers)
+        self.strict = bool(strict)
 
     def scenario_files(self) -> list[Path]:
         """The scenario files, sorted; ``scenarios`` entries match a file stem (every file of that stem) or
@@ -212,8 +217,11 @@ class CommonRoadSource:
             raise RawDataNotFoundError(dataset="CommonRoad (no .xml scenarios found)", path=root, layout=COMMONROAD_LAYOUT)
         return chosen
 
-    def build(self, out_dir: Path) -> None:
+    def build(self, out_dir: Path) -> list[dict[str, str]]:
+        """Convert every scenario into ``out_dir``; returns the skipped ones (see ``convert_recordings``)."""
         files = self.scenario_files()
         names = scenario_names(files, self.root.expanduser())
         tasks = [(path, Path(out_dir), name) for path, name in zip(files, names, strict=True)]
-        map_recordings(convert_commonroad_file, tasks, workers=self.workers, label="commonroad")
+        _, skipped = convert_recordings(convert_commonroad_file, tasks, workers=self.workers, label="commonroad",
+                                        strict=self.strict)
+        return [skip.as_dict() for skip in skipped]

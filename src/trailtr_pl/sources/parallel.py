@@ -7,6 +7,8 @@ import sys
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from functools import partial
 from typing import TypeVar
 
 Item = TypeVar("Item")
@@ -63,3 +65,60 @@ def iter_recordings(
             done += 1
             report(done)
             yield result
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """A recording a converter could not use: its raw file or folder, and why."""
+
+    recording: str
+    reason: str
+
+    def as_dict(self) -> dict[str, str]:
+        return {"recording": self.recording, "reason": self.reason}
+
+
+def _convert_or_skip(convert: Callable[[Item], Result], source: Callable[[Item], object], item: Item) -> Result | Skipped:
+    from trailtr_pl.format import TrailFormatError
+    from trailtr_pl.sources.errors import RawDataError
+
+    try:
+        return convert(item)
+    except RawDataError as error:
+        return Skipped(recording=str(source(item)), reason=str(error))
+    except TrailFormatError as error:  # names the staging copy; say which raw recording it came from
+        return Skipped(recording=str(source(item)), reason=f"its converted trails or lanes are invalid: {error}")
+
+
+def _first(item: object) -> object:
+    return item[0] if isinstance(item, tuple) else item
+
+
+def convert_recordings(convert: Callable[[Item], Result], items: Sequence[Item], *, workers: int = 1,
+                       label: str = "converting", strict: bool = False,
+                       source: Callable[[Item], object] = _first,
+                       skipped: Sequence[Skipped] = ()) -> tuple[list[Result], list[Skipped]]:
+    """The one skip policy of the converters: (results of the recordings that converted, those skipped).
+
+    A recording whose raw data is unusable (``RawDataError``, or converted data failing validation) is
+    skipped with its reason, named by ``source(item)`` (its raw file or folder; default: the item's first
+    element); ``skipped`` adds recordings found unusable before conversion. Every skip is printed. With
+    ``strict`` any skip is an error, and so is a build where every recording was skipped.
+    """
+    from trailtr_pl.sources.errors import RawDataError
+
+    outcomes = map_recordings(partial(_convert_or_skip, convert, source), items, workers=workers, label=label)
+    results = [o for o in outcomes if not isinstance(o, Skipped)]
+    skips = [*skipped, *(o for o in outcomes if isinstance(o, Skipped))]
+    for skip in skips:
+        print(f"[{label}] skipped {skip.recording}: {skip.reason}", file=sys.stderr, flush=True)
+    if skips and (strict or not results):
+        why = "strict=true" if strict else "no recording could be converted"
+        first = skips[0]
+        reason = first.reason.removeprefix(f"{first.recording}: ")
+        raise RawDataError(file=first.recording, message=f"{reason} [{len(skips)} of {len(items) + len(skipped)} "
+                                                         f"recordings unusable; {why}]")
+    if skips:
+        print(f"[{label}] {len(results)} recordings converted, {len(skips)} skipped (listed in prepare.json; "
+              f"strict=true makes a skip an error)", file=sys.stderr, flush=True)
+    return results, skips
