@@ -137,3 +137,9 @@ def test_check_map_target_accepts_empty_and_missing_folders(tmp_path):
     (fake / "tiles.json").write_text(json.dumps({"settings": {"format": "something-else"}}))
     with pytest.raises(OutputTargetError):
         check_map_target(fake)
+
+
+def test_update_from_a_missing_map_says_it_rebuilds(tmp_path, capsys):
+    data = _road(tmp_path / "road")
+    _predict(tmp_path, f"dataset.path={data}", f"out={tmp_path / 'map'}", f"update={tmp_path / 'nowhere'}")
+    assert f"update={tmp_path / 'nowhere'} does not exist: building the whole map" in capsys.readouterr().out
