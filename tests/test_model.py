@@ -187,3 +187,42 @@ def test_overfits_one_batch():
     scale = torch.tensor([60.0, 30.0])
     metric.update(predictions_in_metres(out, (60.0, 30.0)), [{"lines": g * scale - scale / 2} for g in gts])
     assert metric.compute()["AP@1.5"] > 0.9
+
+
+def test_dense_head_and_nms_outputs():
+    model = tiny(dense_head=True, direction_bins=8, nms_distance_m=1.0, tile_size_m=(60.0, 30.0),
+                 out_levels=(2, 3, 4, 5))
+    out = model(torch.randn(2, 3, H, W))
+    assert out["dense_logits"].shape == (2, 9, H // 4, W // 4)
+    assert out["grid_size"] == (H, W) and out["dense_stride"] == 4
+    assert "valid" not in out  # NMS is for inference only
+    losses = SetCriterion()(out, [{"points": torch.rand(2, M, 2)}, {"points": torch.rand(1, M, 2)}])
+    assert losses["loss_dense"].requires_grad
+    model.eval()
+    with torch.no_grad():
+        out = model(torch.randn(2, 3, H, W))
+    assert out["valid"].shape == (2, 5) and out["valid"].dtype == torch.bool
+    assert out["valid"].any(dim=1).all()  # the best line of a tile always survives
+
+
+def test_nms_drops_a_duplicate_query():
+    model = tiny(nms_distance_m=1.0).eval()
+    points = straight(0.1, 0.5, 0.9, 0.5).expand(1, 5, M, 2).clone()
+    points[0, 2:] += torch.tensor([0.0, 0.2])  # three lines 6 m away from the first two
+    points[0, 4] += torch.tensor([0.0, 0.2])  # and one 6 m further
+    logits = torch.tensor([[[3.0], [2.0], [1.0], [0.5], [0.1]]])
+    valid = model.suppress({"pred_points": points, "pred_logits": logits})
+    assert valid.tolist() == [[True, False, True, False, True]]
+
+
+def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switches():
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        paper = compose("train", overrides=["profile=paper"])
+        quick = compose("train", overrides=["experiment=quickstart"])
+    assert paper.model.net.dense_head is False and paper.model.net.nms_distance_m is None
+    assert paper.model.criterion.quality_scale_m is None and paper.model.criterion.one2many_max_fill is None
+    assert list(paper.model.net.out_levels) == [3, 4, 5] and paper.model.net.num_sampling_points == 4
+    assert paper.model.net.num_points == paper.data.num_points == 20
+    assert quick.model.net.dense_head is True and quick.model.criterion.quality_scale_m == 1.0

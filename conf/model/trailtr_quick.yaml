@@ -6,6 +6,8 @@ defaults:
 net:
   dropout: 0.0                 # small data, short schedule: dropout only slows convergence (and costs 20% of CPU time)
   num_queries_one2many: 30     # at a third less compute; criterion.one2many_max_fill sizes k to fit
+  out_levels: [2, 3, 4, 5]     # C2 (stride 4, 2 m cells at 0.5 m) too: the finest level places lines best
+  num_sampling_points: 2       # per head and level: with four levels, fewer samples than 3 x 4, and cheaper
   dense_head: true             # see README "Model and training" for what each switch measured
   nms_distance_m: 1.0
 

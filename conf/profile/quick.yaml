@@ -7,6 +7,8 @@ defaults:
 
 data:
   resolution_m: 0.5          # 120 x 60 cells: a third of the paper's pixels, for the CPU
+  speed_scale_mps: 10.0      # speed channel in units of 10 m/s, near the scale of the counts
+  min_kept_support_fraction: 0.5  # GT lines keep evidence in the trails a tile keeps
   batch_size: 4
   tiles_per_epoch: 800
   num_workers: 2
