@@ -21,6 +21,8 @@ net:
   dense_head: false                   # auxiliary centerline + direction map on the stride-4 stage
   direction_bins: 8
   nms_distance_m: null                # Chamfer NMS at inference (metres); null keeps every line
+  support_scale: null                 # rescore by direction-matched trail support at inference; null: off
+  direction_channels: ${bins}
   tile_size_m:
     - ${data.tile_width_m}
     - ${data.tile_height_m}

@@ -10,6 +10,7 @@ net:
   num_sampling_points: 2       # per head and level: with four levels, fewer samples than 3 x 4, and cheaper
   dense_head: true             # see README "Model and training" for what each switch measured
   nms_distance_m: 1.0
+  support_scale: 0.5           # score x mean(1 - exp(-support / 0.5)) along the line
 
 criterion:
   one2many_max_fill: 0.5       # k = min(6, 15 // N) copies of a tile's N lines

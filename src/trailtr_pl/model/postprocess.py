@@ -1,4 +1,9 @@
-"""Inference-time clean-up of one tile's predicted centerlines: Chamfer non-maximum suppression.
+"""Inference-time clean-up of predicted centerlines: trail-support rescoring and Chamfer NMS.
+
+Rescoring: a line drawn where no trail drove, or against the traffic, has no evidence in the grid the
+network was given. ``trail_support`` reads the direction channels under each predicted point (the bin of
+the line's own heading and its two neighbours), and ``rescore`` multiplies the score by the mean of
+1 - exp(-support / scale) along the line.
 
 A query decoder trained with one-to-one matching should emit each lane once, but a young model often
 draws the same lane with two queries; the lower-scored copy is then a false positive at every AP
@@ -8,9 +13,42 @@ and only lines heading the same way, so the opposite lane of a narrow road is ne
 
 from __future__ import annotations
 
+import math
+
 import torch
 import torch.nn.functional as F
 from torch import Tensor
+
+
+def trail_support(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor) -> Tensor:
+    """Direction-matched trail density under every predicted point.
+
+    Args:
+        grid: (B, C, H, W), direction channels first (bin j: headings (-pi + j 2pi/n, -pi + (j+1) 2pi/n]).
+        points: (B, Q, m, 2) normalised (u, v). bins: direction channels n.
+        tile_size_m: (2,) metres per unit of u and v, so headings are measured in metres.
+    Returns:
+        (B, Q, m): the density of the bin of the line's heading at each point plus its two neighbours
+        (one neighbour each side covers a heading near a bin edge); all bins when n < 3.
+    """
+    B, Q, m, _ = points.shape
+    density = F.grid_sample(grid[:, :bins], points.reshape(B, Q * m, 1, 2) * 2 - 1, mode="bilinear",
+                            padding_mode="zeros", align_corners=False).view(B, bins, Q, m)
+    if bins < 3:
+        return density.sum(1)
+    step = torch.diff(points, dim=2) * tile_size_m  # (B, Q, m-1, 2) metres
+    step = torch.cat([step[:, :, :1], step], dim=2)  # the first point takes its next edge's heading
+    heading = torch.atan2(step[..., 1], step[..., 0])
+    own = torch.ceil((heading + math.pi) / (2 * math.pi / bins)).long().sub(1).clamp(0, bins - 1)
+    total = torch.zeros_like(heading)
+    for shift in (-1, 0, 1):
+        total = total + density.gather(1, ((own + shift) % bins)[:, None]).squeeze(1)
+    return total
+
+
+def rescore(scores: Tensor, support: Tensor, scale: float) -> Tensor:
+    """(B, Q) scores times the mean over the m points of 1 - exp(-support / scale), support (B, Q, m)."""
+    return scores * (1 - torch.exp(-support.clamp(min=0) / scale)).mean(-1)
 
 
 def densify(lines: Tensor, num_points: int) -> Tensor:

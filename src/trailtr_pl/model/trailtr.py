@@ -6,7 +6,7 @@
     Decoder (6 layers) --> per layer points (B, Q, m, 2) normalised (u, v), hidden (B, Q, m, d)
     optional score head: Linear(mean over the m points) --> logits (B, Q, 1)
     optional dense head (training signal only): stride-4 stage C2 --> centerline + direction logits
-    optional Chamfer NMS at inference --> ``valid`` (B, Q) bool
+    optional trail-support rescoring and Chamfer NMS at inference --> ``pred_logits``, ``valid`` (B, Q)
 
 One-to-many training (MapTRv2 / H-DETR hybrid matching): in training an extra group of instance queries
 shares all weights and is matched against the ground truth repeated k times (see ``SetCriterion``).
@@ -23,8 +23,8 @@ from torch import Tensor, nn
 
 from trailtr_pl.model.attention import sampling_frames
 from trailtr_pl.model.backbone import Backbone
-from trailtr_pl.model.decoder import Decoder
-from trailtr_pl.model.postprocess import chamfer_nms
+from trailtr_pl.model.decoder import Decoder, inverse_sigmoid
+from trailtr_pl.model.postprocess import chamfer_nms, rescore, trail_support
 
 
 class TrailTR(nn.Module):
@@ -51,7 +51,10 @@ class TrailTR(nn.Module):
         direction_bins: direction classes of the dense head.
         nms_distance_m: at inference, drop a line within this Chamfer distance of a higher-scored line
             heading the same way (``postprocess.chamfer_nms``); None keeps every line (the paper).
-        tile_size_m: (width, height) of a tile, to measure NMS distances in metres.
+        support_scale: at inference, multiply each score by the line's direction-matched trail support
+            (``postprocess.rescore``; in grid units of density); None keeps the network's scores (the paper).
+        direction_channels: how many leading grid channels are direction bins (for the support).
+        tile_size_m: (width, height) of a tile, to measure NMS distances and headings in metres.
     """
 
     def __init__(
@@ -74,11 +77,15 @@ class TrailTR(nn.Module):
         dense_head: bool = False,
         direction_bins: int = 8,
         nms_distance_m: float | None = None,
+        support_scale: float | None = None,
+        direction_channels: int | None = None,
         tile_size_m: tuple[float, float] | list[float] = (60.0, 30.0),
     ) -> None:
         super().__init__()
         self.d_model = d_model
         self.nms_distance_m = None if nms_distance_m is None else float(nms_distance_m)
+        self.support_scale = None if support_scale is None else float(support_scale)
+        self.direction_channels = in_channels if direction_channels is None else int(direction_channels)
         self.register_buffer("tile_metres", torch.tensor([float(v) for v in tile_size_m]), persistent=False)
         self.num_queries, self.num_queries_one2many = num_queries, num_queries_one2many
         self.backbone = Backbone(
@@ -149,6 +156,10 @@ class TrailTR(nn.Module):
         if self.dense_head is not None:
             outputs["dense_logits"] = self.dense_head(stages[2])
             outputs["grid_size"], outputs["dense_stride"] = tuple(grid.shape[-2:]), self.backbone.stage_strides[0]
+        if not self.training and self.support_scale is not None and "pred_logits" in outputs:
+            support = trail_support(grid, outputs["pred_points"], self.direction_channels, self.tile_metres)
+            scores = rescore(outputs["pred_logits"].squeeze(-1).sigmoid(), support, self.support_scale)
+            outputs["pred_logits"] = inverse_sigmoid(scores, eps=1e-12)[..., None]
         if not self.training and self.nms_distance_m is not None:
             outputs["valid"] = self.suppress(outputs)
         return outputs
