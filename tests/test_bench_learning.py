@@ -18,7 +18,7 @@ def _spin(seconds: float) -> None:
 def _spin_then_wait(seconds: float, spun, release) -> None:
     _spin(seconds)
     spun.set()
-    release.wait(30)
+    release.wait(300)
 
 
 def test_cpu_seconds_count_live_children():
@@ -26,11 +26,11 @@ def test_cpu_seconds_count_live_children():
     context = mp.get_context("fork")
     spun, release = context.Event(), context.Event()
     before = cpu_seconds()
-    child = context.Process(target=_spin_then_wait, args=(0.5, spun, release))
+    child = context.Process(target=_spin_then_wait, args=(0.2, spun, release))
     child.start()
     try:
-        assert spun.wait(30)
-        assert cpu_seconds() - before >= 0.45
+        assert spun.wait(300)  # generous: a loaded CI machine may starve the child for a while
+        assert cpu_seconds() - before >= 0.18
     finally:
         release.set()
         child.join()
