@@ -97,7 +97,8 @@ def test_missing_real_data_names_the_expected_root(compose_cfg, tmp_path, datase
 
 def test_resume_continues_the_step_count(compose_cfg, tiny_town, tmp_path):
     base = [o for o in folder_run(tiny_town, "model.net.num_layers=1") if "fast_dev_run" not in o]
-    base += ["trainer.max_epochs=10", "++trainer.limit_val_batches=1", "trainer.log_every_n_steps=1"]
+    base += ["trainer.max_epochs=10", "++trainer.limit_val_batches=1", "trainer.log_every_n_steps=1",
+             "callbacks.interrupt_checkpoint.every_n_steps=1"]
     first = compose_cfg([*base, "++trainer.max_steps=2"])
     train(first)
     last = Path(first.paths.output_dir) / "checkpoints" / "last.ckpt"
@@ -108,6 +109,8 @@ def test_resume_continues_the_step_count(compose_cfg, tiny_town, tmp_path):
     record_after = json.loads((Path(resumed.paths.output_dir) / "metrics.json").read_text())
     assert record_before["global_step"] == 2
     assert record_after["global_step"] == 4
+    # The periodic and the validation checkpoints share one last.ckpt (no last-v1.ckpt beside it).
+    assert sorted(p.name for p in last.parent.glob("last*.ckpt")) == ["last.ckpt"]
 
 
 def test_ddp_two_cpu_processes(tiny_town, tmp_path):

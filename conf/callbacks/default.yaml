@@ -7,6 +7,7 @@ model_checkpoint:
   mode: max
   save_last: true
   save_top_k: 1
+  enable_version_counter: false   # interrupt_checkpoint writes last.ckpt too: overwrite it, never last-v1.ckpt
 learning_rate_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: step
