@@ -15,7 +15,7 @@ from hydra_overrides import SMALL_TILE
 from trailtr_pl.config import CONF_DIR
 from trailtr_pl.train import train
 
-SWEEPS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml") if p.stem != "quickstart")
+SWEEPS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml") if not p.stem.startswith("quickstart"))
 
 
 def sweep_jobs(compose_cfg, sweep: str) -> list[list[str]]:
