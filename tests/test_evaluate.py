@@ -47,3 +47,20 @@ def test_rule_based_baseline_needs_no_checkpoint(compose_cfg, tiny_town):
                       config_name="evaluate")
     results = evaluate(cfg)
     assert results["num_pred"] > 0 and 0.0 <= results["AP"] <= 1.0
+
+
+def test_inference_options_override_the_checkpoints_and_are_recorded(compose_cfg, tiny_town, checkpoint):
+    from trailtr_pl.checkpoint import CheckpointError, load_net
+
+    net, config = load_net(checkpoint, {"ridge_search_m": 1.5, "nms_distance_m": None})
+    assert net.ridge_search_m == 1.5 and net.nms_distance_m is None
+    assert config["model"]["net"]["ridge_search_m"] == 1.5
+    assert load_net(checkpoint)[0].ridge_search_m is None  # the checkpoint itself is untouched
+    with pytest.raises(CheckpointError, match=r"inference\.num_layers: not an inference-time option"):
+        load_net(checkpoint, {"num_layers": 2})
+
+    cfg = compose_cfg([f"ckpt={checkpoint}", "dataset=folder", f"dataset.path={tiny_town}", "max_tiles=2",
+                       "+inference.ridge_search_m=1.5", *SMALL_TILE], config_name="evaluate")
+    evaluate(cfg)
+    record = json.loads((Path(cfg.paths.output_dir) / "metrics.json").read_text())
+    assert record["inference"] == {"ridge_search_m": 1.5}

@@ -205,6 +205,21 @@ def test_dense_head_and_nms_outputs():
     assert out["valid"].any(dim=1).all()  # the best line of a tile always survives
 
 
+def test_postprocessing_keeps_the_decoders_own_output_for_the_loss():
+    torch.manual_seed(0)
+    plain = tiny().eval()
+    processed = tiny(ridge_search_m=2.0, support_scale=0.5, nms_distance_m=1.0).eval()
+    processed.load_state_dict(plain.state_dict())
+    grid = torch.rand(2, 3, H, W)
+    with torch.no_grad():
+        raw, out = plain(grid), processed(grid)
+    assert "raw" not in raw
+    assert torch.equal(out["raw"]["pred_points"], raw["pred_points"])
+    assert torch.equal(out["raw"]["pred_logits"], raw["pred_logits"])
+    assert not torch.equal(out["pred_points"], raw["pred_points"])  # snapped onto the random grid's ridges
+    assert (out["pred_logits"] <= raw["pred_logits"] + 1e-5).all()  # rescoring only lowers scores
+
+
 def test_nms_drops_a_duplicate_query():
     model = tiny(nms_distance_m=1.0).eval()
     points = straight(0.1, 0.5, 0.9, 0.5).expand(1, 5, M, 2).clone()
@@ -222,6 +237,8 @@ def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switch
         paper = compose("train", overrides=["profile=paper"])
         quick = compose("train", overrides=["experiment=quickstart"])
     assert paper.model.net.dense_head is False and paper.model.net.nms_distance_m is None
+    assert paper.model.net.ridge_search_m is None and paper.model.net.support_scale is None
+    assert quick.model.net.ridge_search_m == 2.0
     assert paper.model.criterion.quality_scale_m is None and paper.model.criterion.one2many_max_fill is None
     assert list(paper.model.net.out_levels) == [3, 4, 5] and paper.model.net.num_sampling_points == 4
     assert paper.model.net.num_points == paper.data.num_points == 20

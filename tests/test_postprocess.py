@@ -87,3 +87,102 @@ def test_trail_support_matches_the_reference_and_rescore_keeps_scores_in_range()
     rescored = rescore(scores, fast, 0.5)
     assert (rescored <= scores).all() and (rescored >= 0).all()
     assert torch.equal(rescore(scores, torch.zeros_like(fast), 0.5), torch.zeros_like(scores))
+
+
+def reference_bilinear(grid: torch.Tensor, u: float, v: float, channels: list[int]) -> float:
+    """Sum over ``channels`` of the bilinear density at normalised (u, v): cell centres at (j + 0.5) / W, 0 outside."""
+    import math
+
+    _, H, W = grid.shape
+    x, y = u * W - 0.5, v * H - 0.5
+    total = 0.0
+    for col, row in ((math.floor(x), math.floor(y)), (math.floor(x) + 1, math.floor(y)),
+                     (math.floor(x), math.floor(y) + 1), (math.floor(x) + 1, math.floor(y) + 1)):
+        if 0 <= row < H and 0 <= col < W:
+            total += (1 - abs(x - col)) * (1 - abs(y - row)) * sum(float(grid[c, row, col]) for c in channels)
+    return total
+
+
+def reference_snap(grid: torch.Tensor, line: torch.Tensor, bins: int, metres: torch.Tensor, search_m: float,
+                   step_m: float, min_density: float) -> torch.Tensor:
+    """One point at a time: the normal of the central difference, the density of the incoming edge's bin and
+    its neighbours at every step along it, the best sample, a parabola through it and its neighbours."""
+    import math
+
+    pts = [(float(p[0]) * float(metres[0]), float(p[1]) * float(metres[1])) for p in line]
+    out = []
+    half = round(search_m / step_m)
+    for k, (px, py) in enumerate(pts):
+        (ax, ay), (bx, by) = pts[max(k - 1, 0)], pts[min(k + 1, len(pts) - 1)]
+        norm = math.hypot(bx - ax, by - ay)
+        nx, ny = -(by - ay) / norm, (bx - ax) / norm
+        (cx, cy), (dx, dy) = (pts[0], pts[1]) if k == 0 else (pts[k - 1], pts[k])
+        heading = math.atan2(dy - cy, dx - cx)
+        own = min(max(math.ceil((heading + math.pi) / (2 * math.pi / bins)) - 1, 0), bins - 1)
+        channels = [(own - 1) % bins, own, (own + 1) % bins]
+        profile = [reference_bilinear(grid, (px + i * step_m * nx) / float(metres[0]),
+                                      (py + i * step_m * ny) / float(metres[1]), channels)
+                   for i in range(-half, half + 1)]
+        best = max(range(len(profile)), key=lambda i: (profile[i], -i))
+        shift = 0.0
+        if profile[best] > min_density and 0 < best < len(profile) - 1:
+            left, centre, right = profile[best - 1], profile[best], profile[best + 1]
+            curvature = left - 2 * centre + right
+            vertex = 0.5 * (left - right) / curvature if curvature < 0 else 0.0
+            shift = (best - half + max(-0.5, min(0.5, vertex))) * step_m
+        out.append(((px + shift * nx) / float(metres[0]), (py + shift * ny) / float(metres[1])))
+    return torch.tensor(out)
+
+
+def test_snap_to_ridge_matches_the_reference():
+    from trailtr_pl.model.postprocess import snap_to_ridge
+
+    torch.manual_seed(1)
+    grid = torch.nn.functional.avg_pool2d(torch.rand(2, 7, 24, 48) * 3, 3, stride=1, padding=1)
+    metres = torch.tensor([24.0, 12.0])
+    points = 0.2 + 0.6 * torch.rand(2, 3, 1, 2) + torch.cumsum(torch.rand(2, 3, 6, 2) * 0.05, dim=2)
+    fast = snap_to_ridge(grid, points, 6, metres, search_m=1.5, step_m=0.25, min_density=1.0)
+    for b in range(2):
+        for q in range(3):
+            expected = reference_snap(grid[b], points[b, q], 6, metres, 1.5, 0.25, 1.0)
+            assert torch.allclose(fast[b, q], expected, atol=1e-4), (b, q)
+
+
+def ridge_grid(lane_v_m: float, bins: int = 4, channel: int = 1, sigma_m: float = 0.6) -> torch.Tensor:
+    """(1, bins + 1, 60, 120) grid of a 60 x 30 m tile at 0.5 m: one Gaussian ridge along u at v = lane_v_m,
+    in direction channel ``channel``."""
+    v = (torch.arange(60) + 0.5) * 0.5
+    grid = torch.zeros(1, bins + 1, 60, 120)
+    grid[0, channel] = torch.exp(-0.5 * ((v - lane_v_m) / sigma_m) ** 2)[:, None].expand(60, 120)
+    return grid
+
+
+def test_a_line_off_a_lane_is_moved_onto_its_ridge_and_lines_without_trail_stay():
+    from trailtr_pl.model.postprocess import snap_to_ridge
+
+    metres = torch.tensor([60.0, 30.0])
+    east = torch.stack([torch.linspace(5, 55, 20), torch.full((20,), 15.0)], -1)  # heading 0: bin 1 of 4
+    lines = torch.stack([east + torch.tensor([0.0, 0.9]),   # 0.9 m off the ridge at v = 15.3 m
+                         east.flip(0) + torch.tensor([0.0, 0.3]),  # heading west: bin 3 (reads 2, 3, 0): no trail
+                         east + torch.tensor([0.0, 4.0])])  # too far: the window's edge is the best
+    grid = ridge_grid(15.3)
+    snapped = snap_to_ridge(grid, (lines / metres)[None], 4, metres, search_m=2.0)[0] * metres
+    assert (snapped[0, :, 1] - 15.3).abs().max() < 0.05  # bilinear between 0.5 m cells: a few cm off the peak
+    assert torch.allclose(snapped[0, :, 0], lines[0, :, 0], atol=1e-5)  # moved along the normal only
+    assert torch.allclose(snapped[1:], lines[1:], atol=1e-5)
+
+
+def test_heading_bins_equal_the_rasterisers_yaw_bins():
+    import math
+
+    import numpy as np
+
+    from trailtr_pl.data.raster import yaw_bins
+    from trailtr_pl.model.headings import heading_bins
+
+    for bins in (1, 2, 4, 6, 8):
+        edges = [-math.pi + j * 2 * math.pi / bins for j in range(bins + 1)]
+        angles = np.concatenate([np.linspace(-math.pi, math.pi, 1001), edges, [-math.pi, math.pi]])
+        expected = yaw_bins(angles, bins)
+        got = heading_bins(torch.tensor(angles, dtype=torch.float64), bins).numpy()
+        assert (got == expected).all(), bins

@@ -22,6 +22,7 @@ net:
   direction_bins: 8
   nms_distance_m: null                # Chamfer NMS at inference (metres); null keeps every line
   support_scale: null                 # rescore by direction-matched trail support at inference; null: off
+  ridge_search_m: null                # snap points to the trail-density ridge within +- metres; null: off
   direction_channels: ${bins}
   tile_size_m:
     - ${data.tile_width_m}

@@ -11,6 +11,7 @@ containers only (all a ``train`` checkpoint holds), so a crafted file cannot run
 from __future__ import annotations
 
 import pickle
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -57,9 +58,34 @@ def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[
     return config, checkpoint
 
 
-def load_net(ckpt_path: str | Path) -> tuple[nn.Module, dict[str, Any]]:
-    """The trained network in eval mode, and the run config it was trained with."""
+# Network arguments that only change inference-time post-processing, so a trained network may be run
+# with other values than it was trained with (``evaluate +inference.ridge_search_m=1.0``).
+INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m")
+
+
+def inference_overrides(cfg: Any) -> dict[str, Any]:
+    """The ``inference`` mapping of an evaluate / predict config as a plain dict ({} when absent)."""
+    from omegaconf import OmegaConf
+
+    inference = cfg.get("inference")
+    return dict(OmegaConf.to_container(inference, resolve=True)) if inference else {}
+
+
+def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) -> tuple[nn.Module, dict[str, Any]]:
+    """The trained network in eval mode, and the run config it was trained with.
+
+    ``inference`` overrides post-processing arguments (keys of ``INFERENCE_OPTIONS``; null switches one off);
+    the returned config records the values the network now runs with.
+    """
     config, checkpoint = load_checkpoint_config(ckpt_path)
+    for key, value in (inference or {}).items():
+        if key not in INFERENCE_OPTIONS:
+            raise CheckpointError(f"inference.{key}: not an inference-time option; choose from "
+                                  f"{', '.join(INFERENCE_OPTIONS)}")
+        if config["model"]["net"].get("_target_", "").rsplit(".", 1)[-1] != "TrailTR":
+            raise CheckpointError(f"inference.{key}: the checkpoint's network "
+                                  f"{config['model']['net'].get('_target_')} has no post-processing options")
+        config["model"]["net"][key] = value
     net: nn.Module = instantiate(config["model"]["net"])
     prefix = "net."
     state = {k[len(prefix):]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}

@@ -23,6 +23,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from torch import nn
 from tqdm import tqdm
 
+from trailtr_pl.checkpoint import inference_overrides
 from trailtr_pl.config import grid_sigma_note
 from trailtr_pl.errors import ConfigError, DatasetConfigError
 from trailtr_pl.lit_module import predictions_in_metres
@@ -40,7 +41,7 @@ def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, dict[str, Any]]:
     if cfg.get("ckpt"):
         from trailtr_pl.checkpoint import load_net
 
-        net, run_config = load_net(cfg.ckpt)
+        net, run_config = load_net(cfg.ckpt, inference_overrides(cfg))
         return net, {k: run_config["data"][k] for k in GRID_KEYS if k in run_config["data"]}
     if cfg.model.get("criterion") is not None:
         raise ConfigError("ckpt: missing; evaluate needs ckpt=PATH for a learned model (only model=rule_based runs "
@@ -124,6 +125,7 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
     print(format_results(results, title=f"{cfg.dataset.name}/{split}, {seen} tiles"))
     record = {"metrics": results, "ckpt": cfg.get("ckpt"), "model": cfg.model.net["_target_"] if not cfg.get("ckpt")
               else "checkpoint", "dataset": cfg.dataset.name, "split": split, "grid": grid_settings,
+              "inference": inference_overrides(cfg),
               "wall_seconds": round(wall, 1), "config": OmegaConf.to_container(cfg.dataset, resolve=True)}
     (output_dir / "metrics.json").write_text(json.dumps(record, indent=2, default=str))
     if ranked:

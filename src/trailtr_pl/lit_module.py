@@ -88,7 +88,7 @@ class TrailTRModule(L.LightningModule):
 
     def _evaluate(self, batch: dict[str, Any], metric: CenterlineAP, stage: str) -> dict[str, Any]:
         outputs = self.net(batch["grid"])
-        losses = self._step_losses(batch, outputs)
+        losses = self._step_losses(batch, {**outputs, **outputs.get("raw", {})})  # the decoder's own output
         self.log(f"{stage}/loss", losses["loss"], batch_size=batch["grid"].shape[0], sync_dist=True)
         preds = predictions_in_metres(outputs, self.tile_size_m)
         targets = [{"lines": points.to(self.device), "mask": mask}

@@ -32,11 +32,15 @@ def load_model(cfg: Any) -> tuple[Any, dict[str, Any], str]:
     from omegaconf import OmegaConf
 
     if cfg.ckpt:
-        from trailtr_pl.checkpoint import load_net
+        from trailtr_pl.checkpoint import inference_overrides, load_net
 
-        net, run_config = load_net(cfg.ckpt)
+        inference = inference_overrides(cfg)
+        net, run_config = load_net(cfg.ckpt, inference)
         stat = Path(cfg.ckpt).stat()
-        return net, dict(run_config["data"]), f"ckpt:{Path(cfg.ckpt).resolve()}:{stat.st_size}:{stat.st_mtime_ns}"
+        model_id = f"ckpt:{Path(cfg.ckpt).resolve()}:{stat.st_size}:{stat.st_mtime_ns}"
+        if inference:  # other post-processing draws other lines: tiles of a map made without it are stale
+            model_id += ":" + json.dumps(inference, sort_keys=True)
+        return net, dict(run_config["data"]), model_id
     net_cfg = OmegaConf.to_container(cfg.model.net, resolve=True)
     if "rule_based" not in str(net_cfg.get("_target_", "")):
         print("[predict] no ckpt given: the network has RANDOM weights (useful for timing only)")

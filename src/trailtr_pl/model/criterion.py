@@ -32,6 +32,7 @@ from torch import Tensor, nn
 from torchvision.ops import sigmoid_focal_loss
 
 from trailtr_pl.metrics.functional import chamfer_distance
+from trailtr_pl.model.headings import heading_bins
 from trailtr_pl.model.matcher import HungarianMatcher
 
 
@@ -198,7 +199,7 @@ def dense_targets(lines: list[Tensor], size: tuple[int, int], grid_size: tuple[i
                               align_corners=True).transpose(1, 2)  # (N, K, 2)
         step = (dense[:, 1:] - dense[:, :-1]) * metres
         heading = torch.atan2(step[..., 1], step[..., 0])  # (N, K-1)
-        cls = torch.ceil((heading + torch.pi) / (2 * torch.pi / directions)).long().sub(1).clamp(0, directions - 1)
+        cls = heading_bins(heading, directions)
         mid = (dense[:, 1:] + dense[:, :-1]) / 2
         col = torch.round((mid[..., 0] * W - 0.5) / stride).long()
         row = torch.round((mid[..., 1] * H - 0.5) / stride).long()

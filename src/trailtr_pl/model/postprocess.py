@@ -9,15 +9,20 @@ A query decoder trained with one-to-one matching should emit each lane once, but
 draws the same lane with two queries; the lower-scored copy is then a false positive at every AP
 threshold. Suppression compares lines with the metric's own distance (symmetric Chamfer, in metres)
 and only lines heading the same way, so the opposite lane of a narrow road is never suppressed.
+
+Ridge snapping: the decoder places a line to within a metre or so, but the trail density it was given
+peaks on the lane centre to within centimetres. ``snap_to_ridge`` moves every point along its line's
+normal to the peak of the direction-matched density within a short search window, the way a
+rule-based extractor would place it, and leaves a point alone where no trail drove.
 """
 
 from __future__ import annotations
 
-import math
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor
+
+from trailtr_pl.model.headings import heading_bins, point_headings
 
 
 def trail_support(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor) -> Tensor:
@@ -31,19 +36,64 @@ def trail_support(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor) 
         (B, Q, m): the density of the bin of the line's heading at each point plus its two neighbours
         (one neighbour each side covers a heading near a bin edge); all bins when n < 3.
     """
-    B, Q, m, _ = points.shape
-    density = F.grid_sample(grid[:, :bins], points.reshape(B, Q * m, 1, 2) * 2 - 1, mode="bilinear",
-                            padding_mode="zeros", align_corners=False).view(B, bins, Q, m)
+    own = heading_bins(point_headings(points * tile_size_m), bins)  # (B, Q, m)
+    return matched_density(grid, points, own, bins)
+
+
+def matched_density(grid: Tensor, points: Tensor, own_bin: Tensor, bins: int) -> Tensor:
+    """Density of bins ``own_bin`` - 1 .. + 1 (all bins when n < 3) at points (B, *S, 2) normalised (u, v).
+
+    ``own_bin`` (B, *S) long; returns (B, *S). Bilinear between cell centres, 0 outside the tile.
+    """
+    B, shape = points.shape[0], points.shape[1:-1]
+    flat = points.reshape(B, -1, 1, 2) * 2 - 1
+    density = F.grid_sample(grid[:, :bins], flat, mode="bilinear", padding_mode="zeros",
+                            align_corners=False).view(B, bins, -1)
     if bins < 3:
-        return density.sum(1)
-    step = torch.diff(points, dim=2) * tile_size_m  # (B, Q, m-1, 2) metres
-    step = torch.cat([step[:, :, :1], step], dim=2)  # the first point takes its next edge's heading
-    heading = torch.atan2(step[..., 1], step[..., 0])
-    own = torch.ceil((heading + math.pi) / (2 * math.pi / bins)).long().sub(1).clamp(0, bins - 1)
-    total = torch.zeros_like(heading)
-    for shift in (-1, 0, 1):
-        total = total + density.gather(1, ((own + shift) % bins)[:, None]).squeeze(1)
-    return total
+        return density.sum(1).view(B, *shape)
+    own = own_bin.reshape(B, 1, -1)
+    total = sum(density.gather(1, (own + shift) % bins) for shift in (-1, 0, 1))
+    return total.view(B, *shape)
+
+
+def point_normals(lines_m: Tensor) -> Tensor:
+    """(..., m, 2) metres -> (..., m, 2) unit left normals of the central-difference tangents."""
+    padded = torch.cat([lines_m[..., :1, :], lines_m, lines_m[..., -1:, :]], dim=-2)
+    tangent = F.normalize(padded[..., 2:, :] - padded[..., :-2, :], dim=-1, eps=1e-6)
+    return torch.stack([-tangent[..., 1], tangent[..., 0]], dim=-1)
+
+
+def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, *, search_m: float,
+                  step_m: float = 0.1, min_density: float = 1e-3) -> Tensor:
+    """Move every point along its line's normal onto the nearest-best peak of the trail density.
+
+    Args:
+        grid: (B, C, H, W), direction channels first. points: (B, Q, m, 2) normalised (u, v).
+        bins: direction channels n. tile_size_m: (2,) metres per unit of u and v.
+        search_m: the window, +- this many metres along the normal.
+        step_m: spacing of the density samples in the window; the peak is refined between samples by a
+            parabola through the best sample and its neighbours.
+        min_density: a point whose window peaks below this (no trail in its direction) stays put.
+    Returns:
+        (B, Q, m, 2) the moved points, normalised.
+    """
+    metres = points * tile_size_m
+    normal = point_normals(metres)  # (B, Q, m, 2)
+    own = heading_bins(point_headings(metres), bins)  # (B, Q, m)
+    half = max(1, round(search_m / step_m))
+    offsets = torch.arange(-half, half + 1, device=points.device, dtype=points.dtype) * step_m  # (K,)
+    window = metres[..., None, :] + offsets[:, None] * normal[..., None, :]  # (B, Q, m, K, 2)
+    profile = matched_density(grid, window / tile_size_m, own[..., None].expand(-1, -1, -1, len(offsets)), bins)
+    best, peak = profile.max(dim=-1)  # (B, Q, m)
+    inner = peak.clamp(1, len(offsets) - 2)
+    left, centre, right = (profile.gather(-1, (inner + d)[..., None]).squeeze(-1) for d in (-1, 0, 1))
+    curvature = left - 2 * centre + right
+    vertex = torch.where(curvature < 0, 0.5 * (left - right) / curvature.clamp(max=-1e-12), torch.zeros_like(centre))
+    shift = offsets[inner] + vertex.clamp(-0.5, 0.5) * step_m
+    # A peak on the window's edge means the density still rises outside it (another lane, or a point too
+    # far off to trust the guess): such points stay put, as do points without trail in their direction.
+    shift = torch.where((best > min_density) & (peak == inner), shift, torch.zeros_like(shift))
+    return (metres + shift[..., None] * normal) / tile_size_m
 
 
 def rescore(scores: Tensor, support: Tensor, scale: float) -> Tensor:

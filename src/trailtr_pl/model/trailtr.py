@@ -6,7 +6,8 @@
     Decoder (6 layers) --> per layer points (B, Q, m, 2) normalised (u, v), hidden (B, Q, m, d)
     optional score head: Linear(mean over the m points) --> logits (B, Q, 1)
     optional dense head (training signal only): stride-4 stage C2 --> centerline + direction logits
-    optional trail-support rescoring and Chamfer NMS at inference --> ``pred_logits``, ``valid`` (B, Q)
+    optional ridge snapping, trail-support rescoring and Chamfer NMS at inference --> ``pred_points``,
+        ``pred_logits``, ``valid`` (B, Q)
 
 One-to-many training (MapTRv2 / H-DETR hybrid matching): in training an extra group of instance queries
 shares all weights and is matched against the ground truth repeated k times (see ``SetCriterion``).
@@ -24,7 +25,7 @@ from torch import Tensor, nn
 from trailtr_pl.model.attention import sampling_frames
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.decoder import Decoder, inverse_sigmoid
-from trailtr_pl.model.postprocess import chamfer_nms, rescore, trail_support
+from trailtr_pl.model.postprocess import chamfer_nms, rescore, snap_to_ridge, trail_support
 
 
 class TrailTR(nn.Module):
@@ -53,6 +54,9 @@ class TrailTR(nn.Module):
             heading the same way (``postprocess.chamfer_nms``); None keeps every line (the paper).
         support_scale: at inference, multiply each score by the line's direction-matched trail support
             (``postprocess.rescore``; in grid units of density); None keeps the network's scores (the paper).
+        ridge_search_m: at inference, move each point along its line's normal onto the direction-matched
+            trail-density peak within +- this many metres (``postprocess.snap_to_ridge``), before rescoring
+            and NMS; None keeps the decoder's points (the paper).
         direction_channels: how many leading grid channels are direction bins (for the support).
         tile_size_m: (width, height) of a tile, to measure NMS distances and headings in metres.
     """
@@ -78,6 +82,7 @@ class TrailTR(nn.Module):
         direction_bins: int = 8,
         nms_distance_m: float | None = None,
         support_scale: float | None = None,
+        ridge_search_m: float | None = None,
         direction_channels: int | None = None,
         tile_size_m: tuple[float, float] | list[float] = (60.0, 30.0),
     ) -> None:
@@ -85,6 +90,7 @@ class TrailTR(nn.Module):
         self.d_model = d_model
         self.nms_distance_m = None if nms_distance_m is None else float(nms_distance_m)
         self.support_scale = None if support_scale is None else float(support_scale)
+        self.ridge_search_m = None if ridge_search_m is None else float(ridge_search_m)
         self.direction_channels = in_channels if direction_channels is None else int(direction_channels)
         self.register_buffer("tile_metres", torch.tensor([float(v) for v in tile_size_m]), persistent=False)
         self.num_queries, self.num_queries_one2many = num_queries, num_queries_one2many
@@ -129,7 +135,8 @@ class TrailTR(nn.Module):
         """grid (B, C, H, W) -> dict with ``pred_points`` (B, Q, m, 2) normalised (u, v), ``pred_logits``
         (B, Q, 1) if the score head is on, ``aux_outputs`` (earlier layers, same keys) and, in training with
         one-to-many queries, ``one2many`` (same structure for the extra queries); with the dense head
-        ``dense_logits``; at inference with NMS ``valid`` (B, Q) bool."""
+        ``dense_logits``; at inference with NMS ``valid`` (B, Q) bool, and with any post-processing ``raw``
+        (the decoder's own ``pred_points`` / ``pred_logits``, which the loss is computed on)."""
         B = grid.shape[0]
         features, stages = self.backbone.forward_stages(grid)
         frames = sampling_frames(tuple(grid.shape[-2:]), [tuple(f.shape[-2:]) for f in features],
@@ -156,13 +163,25 @@ class TrailTR(nn.Module):
         if self.dense_head is not None:
             outputs["dense_logits"] = self.dense_head(stages[2])
             outputs["grid_size"], outputs["dense_stride"] = tuple(grid.shape[-2:]), self.backbone.stage_strides[0]
-        if not self.training and self.support_scale is not None and "pred_logits" in outputs:
+        if not self.training:
+            self.postprocess(grid, outputs)
+        return outputs
+
+    @torch.no_grad()
+    def postprocess(self, grid: Tensor, outputs: dict) -> None:
+        """Ridge snapping, then support rescoring, then NMS (each when switched on), in place."""
+        raw = {k: outputs[k] for k in ("pred_points", "pred_logits") if k in outputs}
+        if self.ridge_search_m is not None:
+            outputs["pred_points"] = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
+                                                   self.tile_metres, search_m=self.ridge_search_m)
+        if self.support_scale is not None and "pred_logits" in outputs:
             support = trail_support(grid, outputs["pred_points"], self.direction_channels, self.tile_metres)
             scores = rescore(outputs["pred_logits"].squeeze(-1).sigmoid(), support, self.support_scale)
             outputs["pred_logits"] = inverse_sigmoid(scores, eps=1e-12)[..., None]
-        if not self.training and self.nms_distance_m is not None:
+        if self.nms_distance_m is not None:
             outputs["valid"] = self.suppress(outputs)
-        return outputs
+        if any(outputs[k] is not v for k, v in raw.items()):
+            outputs["raw"] = raw
 
     @torch.no_grad()
     def suppress(self, outputs: dict) -> Tensor:
