@@ -208,7 +208,7 @@ def test_dense_head_and_nms_outputs():
 def test_postprocessing_keeps_the_decoders_own_output_for_the_loss():
     torch.manual_seed(0)
     plain = tiny().eval()
-    processed = tiny(ridge_search_m=2.0, support_scale=0.5, nms_distance_m=1.0).eval()
+    processed = tiny(ridge_search_m=2.0, ridge_rescore=True, support_scale=0.5, nms_distance_m=1.0).eval()
     processed.load_state_dict(plain.state_dict())
     grid = torch.rand(2, 3, H, W)
     with torch.no_grad():
@@ -238,7 +238,8 @@ def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switch
         quick = compose("train", overrides=["experiment=quickstart"])
     assert paper.model.net.dense_head is False and paper.model.net.nms_distance_m is None
     assert paper.model.net.ridge_search_m is None and paper.model.net.support_scale is None
-    assert quick.model.net.ridge_search_m == 2.0
+    assert quick.model.net.ridge_search_m == 2.0 and quick.model.net.ridge_rescore is True
+    assert paper.model.net.ridge_rescore is False
     assert paper.model.criterion.quality_scale_m is None and paper.model.criterion.one2many_max_fill is None
     assert list(paper.model.net.out_levels) == [3, 4, 5] and paper.model.net.num_sampling_points == 4
     assert paper.model.net.num_points == paper.data.num_points == 20

@@ -141,7 +141,7 @@ def test_snap_to_ridge_matches_the_reference():
     grid = torch.nn.functional.avg_pool2d(torch.rand(2, 7, 24, 48) * 3, 3, stride=1, padding=1)
     metres = torch.tensor([24.0, 12.0])
     points = 0.2 + 0.6 * torch.rand(2, 3, 1, 2) + torch.cumsum(torch.rand(2, 3, 6, 2) * 0.05, dim=2)
-    fast = snap_to_ridge(grid, points, 6, metres, search_m=1.5, step_m=0.25, min_density=1.0)
+    fast, _ = snap_to_ridge(grid, points, 6, metres, search_m=1.5, step_m=0.25, min_density=1.0)
     for b in range(2):
         for q in range(3):
             expected = reference_snap(grid[b], points[b, q], 6, metres, 1.5, 0.25, 1.0)
@@ -166,7 +166,9 @@ def test_a_line_off_a_lane_is_moved_onto_its_ridge_and_lines_without_trail_stay(
                          east.flip(0) + torch.tensor([0.0, 0.3]),  # heading west: bin 3 (reads 2, 3, 0): no trail
                          east + torch.tensor([0.0, 4.0])])  # too far: the window's edge is the best
     grid = ridge_grid(15.3)
-    snapped = snap_to_ridge(grid, (lines / metres)[None], 4, metres, search_m=2.0)[0] * metres
+    snapped, on_ridge = snap_to_ridge(grid, (lines / metres)[None], 4, metres, search_m=2.0)
+    snapped = snapped[0] * metres
+    assert on_ridge[0].all(dim=1).tolist() == [True, False, False] and not on_ridge[0, 1:].any()
     assert (snapped[0, :, 1] - 15.3).abs().max() < 0.05  # bilinear between 0.5 m cells: a few cm off the peak
     assert torch.allclose(snapped[0, :, 0], lines[0, :, 0], atol=1e-5)  # moved along the normal only
     assert torch.allclose(snapped[1:], lines[1:], atol=1e-5)

@@ -23,6 +23,7 @@ net:
   nms_distance_m: null                # Chamfer NMS at inference (metres); null keeps every line
   support_scale: null                 # rescore by direction-matched trail support at inference; null: off
   ridge_search_m: null                # snap points to the trail-density ridge within +- metres; null: off
+  ridge_rescore: false                # with ridge snapping: score x fraction of the points that found a ridge
   direction_channels: ${bins}
   tile_size_m:
     - ${data.tile_width_m}

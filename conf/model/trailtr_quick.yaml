@@ -12,6 +12,7 @@ net:
   nms_distance_m: 1.0
   support_scale: 0.5           # score x mean(1 - exp(-support / 0.5)) along the line
   ridge_search_m: 2.0          # points snap to the trail-density ridge within +-2 m (chosen on the training towns)
+  ridge_rescore: true          # and score x the fraction of points that found a ridge (training towns: +0.8 AP)
 
 criterion:
   one2many_max_fill: 0.5       # k = min(6, 15 // N) copies of a tile's N lines

@@ -60,7 +60,7 @@ def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[
 
 # Network arguments that only change inference-time post-processing, so a trained network may be run
 # with other values than it was trained with (``evaluate +inference.ridge_search_m=1.0``).
-INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m")
+INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m", "ridge_rescore")
 
 
 def inference_overrides(cfg: Any) -> dict[str, Any]:

@@ -64,7 +64,7 @@ def point_normals(lines_m: Tensor) -> Tensor:
 
 
 def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, *, search_m: float,
-                  step_m: float = 0.1, min_density: float = 1e-3) -> Tensor:
+                  step_m: float = 0.1, min_density: float = 1e-3) -> tuple[Tensor, Tensor]:
     """Move every point along its line's normal onto the nearest-best peak of the trail density.
 
     Args:
@@ -75,7 +75,8 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
             parabola through the best sample and its neighbours.
         min_density: a point whose window peaks below this (no trail in its direction) stays put.
     Returns:
-        (B, Q, m, 2) the moved points, normalised.
+        (B, Q, m, 2) the moved points, normalised; (B, Q, m) bool, True where a point found a ridge (the
+        fraction of a line's points on a ridge is evidence that the line is a lane, used for rescoring).
     """
     metres = points * tile_size_m
     normal = point_normals(metres)  # (B, Q, m, 2)
@@ -92,8 +93,9 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
     shift = offsets[inner] + vertex.clamp(-0.5, 0.5) * step_m
     # A peak on the window's edge means the density still rises outside it (another lane, or a point too
     # far off to trust the guess): such points stay put, as do points without trail in their direction.
-    shift = torch.where((best > min_density) & (peak == inner), shift, torch.zeros_like(shift))
-    return (metres + shift[..., None] * normal) / tile_size_m
+    on_ridge = (best > min_density) & (peak == inner)
+    shift = torch.where(on_ridge, shift, torch.zeros_like(shift))
+    return (metres + shift[..., None] * normal) / tile_size_m, on_ridge
 
 
 def rescore(scores: Tensor, support: Tensor, scale: float) -> Tensor:

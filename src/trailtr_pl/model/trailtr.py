@@ -57,6 +57,8 @@ class TrailTR(nn.Module):
         ridge_search_m: at inference, move each point along its line's normal onto the direction-matched
             trail-density peak within +- this many metres (``postprocess.snap_to_ridge``), before rescoring
             and NMS; None keeps the decoder's points (the paper).
+        ridge_rescore: with ridge snapping, also multiply each score by the fraction of the line's points
+            that found a ridge (a line drawn across or beside the trails finds few).
         direction_channels: how many leading grid channels are direction bins (for the support).
         tile_size_m: (width, height) of a tile, to measure NMS distances and headings in metres.
     """
@@ -83,6 +85,7 @@ class TrailTR(nn.Module):
         nms_distance_m: float | None = None,
         support_scale: float | None = None,
         ridge_search_m: float | None = None,
+        ridge_rescore: bool = False,
         direction_channels: int | None = None,
         tile_size_m: tuple[float, float] | list[float] = (60.0, 30.0),
     ) -> None:
@@ -91,6 +94,7 @@ class TrailTR(nn.Module):
         self.nms_distance_m = None if nms_distance_m is None else float(nms_distance_m)
         self.support_scale = None if support_scale is None else float(support_scale)
         self.ridge_search_m = None if ridge_search_m is None else float(ridge_search_m)
+        self.ridge_rescore = bool(ridge_rescore)
         self.direction_channels = in_channels if direction_channels is None else int(direction_channels)
         self.register_buffer("tile_metres", torch.tensor([float(v) for v in tile_size_m]), persistent=False)
         self.num_queries, self.num_queries_one2many = num_queries, num_queries_one2many
@@ -169,14 +173,19 @@ class TrailTR(nn.Module):
 
     @torch.no_grad()
     def postprocess(self, grid: Tensor, outputs: dict) -> None:
-        """Ridge snapping, then support rescoring, then NMS (each when switched on), in place."""
+        """Ridge snapping, then rescoring, then NMS (each when switched on), in place."""
         raw = {k: outputs[k] for k in ("pred_points", "pred_logits") if k in outputs}
+        on_ridge = None
         if self.ridge_search_m is not None:
-            outputs["pred_points"] = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
-                                                   self.tile_metres, search_m=self.ridge_search_m)
-        if self.support_scale is not None and "pred_logits" in outputs:
-            support = trail_support(grid, outputs["pred_points"], self.direction_channels, self.tile_metres)
-            scores = rescore(outputs["pred_logits"].squeeze(-1).sigmoid(), support, self.support_scale)
+            outputs["pred_points"], on_ridge = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
+                                                             self.tile_metres, search_m=self.ridge_search_m)
+        if "pred_logits" in outputs and (self.support_scale is not None or (self.ridge_rescore and on_ridge is not None)):
+            scores = outputs["pred_logits"].squeeze(-1).sigmoid()
+            if self.support_scale is not None:
+                support = trail_support(grid, outputs["pred_points"], self.direction_channels, self.tile_metres)
+                scores = rescore(scores, support, self.support_scale)
+            if self.ridge_rescore and on_ridge is not None:
+                scores = scores * on_ridge.float().mean(-1)
             outputs["pred_logits"] = inverse_sigmoid(scores, eps=1e-12)[..., None]
         if self.nms_distance_m is not None:
             outputs["valid"] = self.suppress(outputs)
