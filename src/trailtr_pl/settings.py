@@ -89,13 +89,14 @@ def check_loader(cfg: Any) -> None:
     integer(cfg, "data.max_paths", minimum=1)
 
 
-def check_split(cfg: Any, *, key: str = "split", allowed: Iterable[str] = ("train", "val", "test")) -> str:
-    """``cfg[key]`` is one of ``allowed`` and the dataset preset defines that split."""
+def check_split(cfg: Any, *, key: str = "split", allowed: Iterable[str] = ("train", "val", "test"),
+                dataset_key: str = "dataset") -> str:
+    """``cfg[key]`` is one of ``allowed`` and the dataset preset at ``dataset_key`` defines that split."""
     split = choice(cfg, key, allowed)
-    splits = _raw(cfg, "dataset.splits")
+    splits = _raw(cfg, f"{dataset_key}.splits")
     defined = [name for name in splits if splits[name] is not None] if isinstance(splits, Mapping) else []
     if split not in defined:
-        raise ConfigError(f"{key}={split}: dataset {_raw(cfg, 'dataset.name')!r} has no {split} split "
+        raise ConfigError(f"{key}={split}: dataset {_raw(cfg, f'{dataset_key}.name')!r} has no {split} split "
                           f"(it defines {', '.join(defined) or 'none'})")
     return split
 
