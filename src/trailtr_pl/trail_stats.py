@@ -519,7 +519,7 @@ def differences_text(a: DatasetValues, b: DatasetValues, rows: Sequence[Mapping[
         centre = (lambda x: f"{100 * x:.1f} %") if row["kind"] == "share" else _fmt
         lines.append(f"  {row['label']}: KS {row['ks']:.2f}, {centre(row['centre_a'])} vs "
                      f"{centre(row['centre_b'])} {row['unit'] if row['kind'] != 'share' else ''}".rstrip()
-                     + f" ({'difference' if row['kind'] == 'signed' else 'ratio'} {_change(row)})")
+                     + (f" ({_change(row)})" if row["kind"] == "signed" else f" (ratio {_change(row)})"))
     return "\n".join(lines)
 
 
@@ -592,7 +592,8 @@ def plot_lateral(datasets: Sequence[DatasetValues], path: Path, max_offset_m: fl
         ax.axvline(0, color="grey", linewidth=0.8)
         ax.set_title(f"lateral offset from {'road lanes' if kind == 'lane' else 'junction connectors'}", fontsize=9)
         ax.set_xlabel("m (+ = kerb side)")
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -1,0 +1,365 @@
+"""Trail statistics (``trailtr_pl.trail_stats``): each statistic against a slow, literal reference, the
+report on small generated towns, and one run on the shared real samples."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fixtures_lane_checks import REAL_DATA
+from hydra_overrides import SMALL_TILE
+from trailtr_pl.data.tiles import grid_tiles
+from trailtr_pl.errors import ConfigError
+from trailtr_pl.format import DatasetMeta, Lane, TrailFormatError, make_trails, read_dataset, write_dataset
+from trailtr_pl.trail_stats import (
+    STATISTICS,
+    StatsSettings,
+    compare_statistics,
+    ks_distance,
+    lane_length_per_tile,
+    lattice_tile_index,
+    match_points_to_lanes,
+    measure_dataset,
+    per_trail,
+    range_coverage,
+    sample_gaps,
+    tile_counts,
+    trail_stats,
+)
+
+# ---------------------------------------------------------------------------------------------------
+# Slow references, written to be obviously right rather than fast
+# ---------------------------------------------------------------------------------------------------
+
+
+def reference_match(points, headings, polylines, *, max_distance_m, yaw_tolerance_rad):
+    """For every point, loop over every segment of every lane: the nearest segment whose direction is
+    within the tolerance and within the distance; signed + to the right of the segment's direction."""
+    lanes, offsets = [], []
+    for (px, py), heading in zip(points, headings, strict=True):
+        best = (math.inf, -1, math.nan)
+        for i, line in enumerate(polylines):
+            for (ax, ay), (bx, by) in zip(line[:-1], line[1:], strict=True):
+                dx, dy = bx - ax, by - ay
+                length2 = dx * dx + dy * dy
+                if length2 == 0:
+                    continue
+                seg_heading = math.atan2(dy, dx)
+                diff = (heading - seg_heading + math.pi) % (2 * math.pi) - math.pi
+                if abs(diff) > yaw_tolerance_rad:
+                    continue
+                s = min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / length2))
+                cx, cy = ax + s * dx, ay + s * dy
+                distance = math.hypot(px - cx, py - cy)
+                if distance > max_distance_m or distance >= best[0]:
+                    continue
+                cross = dx * (py - ay) - dy * (px - ax)  # > 0: the point is left of the direction
+                right = -distance if cross > 0 else (distance if cross < 0 else 0.0)
+                best = (distance, i, right)
+        lanes.append(best[1])
+        offsets.append(best[2])
+    return np.array(lanes), np.array(offsets)
+
+
+def reference_per_trail(ids, t, xy):
+    out = {"track_duration_s": [], "track_length_m": [], "track_points": []}
+    gaps = []
+    order = list(dict.fromkeys(ids))
+    for trail in order:
+        rows = [i for i, k in enumerate(ids) if k == trail]
+        out["track_duration_s"].append(t[rows[-1]] - t[rows[0]])
+        out["track_length_m"].append(sum(math.dist(xy[a], xy[b]) for a, b in zip(rows[:-1], rows[1:], strict=True)))
+        out["track_points"].append(len(rows))
+        gaps += [t[b] - t[a] for a, b in zip(rows[:-1], rows[1:], strict=True)]
+    return {k: np.array(v, dtype=float) for k, v in out.items()}, np.array(gaps)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Pure functions
+# ---------------------------------------------------------------------------------------------------
+
+
+def test_per_trail_and_gaps_match_the_reference():
+    rng = np.random.default_rng(0)
+    sizes = [1, 2, 5, 17, 3]
+    ids = [f"v{k}" for k, n in enumerate(sizes) for _ in range(n)]
+    codes = np.repeat(np.arange(len(sizes)), sizes)
+    t = np.concatenate([np.cumsum(rng.uniform(0.05, 1.0, n)) for n in sizes])
+    xy = rng.normal(0, 10, (len(ids), 2))
+    expected, gaps = reference_per_trail(ids, t, xy)
+    got = per_trail(codes, t, xy)
+    for key, values in expected.items():
+        np.testing.assert_allclose(got[key], values, err_msg=key)
+    np.testing.assert_allclose(sample_gaps(codes, t), gaps)
+    assert len(sample_gaps(codes, t)) == len(ids) - len(sizes)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_lattice_tile_index_matches_rectangle_tests(seed):
+    """Against the literal half-open rectangle test of each tile (with empty tiles left out)."""
+    rng = np.random.default_rng(seed)
+    occupied = rng.uniform([0, 0], [200, 90], (40, 2))
+    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, occupied=occupied)
+    centres = np.array([[tile.cx, tile.cy] for tile in tiles])
+    points = rng.uniform([-30, -30], [230, 120], (3000, 2))
+    expected = np.full(len(points), -1)
+    for k, (cx, cy) in enumerate(centres):
+        inside = (points[:, 0] >= cx - 30) & (points[:, 0] < cx + 30) & (points[:, 1] >= cy - 15) & (points[:, 1] < cy + 15)
+        assert np.all(expected[inside] == -1)
+        expected[inside] = k
+    np.testing.assert_array_equal(lattice_tile_index(points, centres, 60.0, 30.0), expected)
+
+
+def test_lattice_tile_index_refuses_overlapping_tiles():
+    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, stride_fraction=0.5)
+    centres = np.array([[tile.cx, tile.cy] for tile in tiles])
+    with pytest.raises(ValueError, match="lattice"):
+        lattice_tile_index(np.zeros((1, 2)), centres, 60.0, 30.0)
+
+
+def test_tile_counts_are_rows_and_distinct_trails():
+    tile_of_row = np.array([0, 0, 0, 1, -1, 1, 2, 2])
+    codes = np.array([0, 0, 1, 1, 1, 2, 2, 2])
+    points, trails = tile_counts(tile_of_row, codes, 4)
+    np.testing.assert_array_equal(points, [3, 2, 2, 0])
+    np.testing.assert_array_equal(trails, [2, 2, 1, 0])
+
+
+def test_lane_length_per_tile():
+    """A lane along y = 5 from x = 10 to 100 over two 60 m tiles: 50 m in the first, 40 m in the second."""
+    centres = np.array([[30.0, 0.0], [90.0, 0.0]])
+    lanes = [np.array([[10.0, 5.0], [40.0, 5.0], [100.0, 5.0]]), np.array([[0.0, 40.0], [50.0, 40.0]])]
+    np.testing.assert_allclose(lane_length_per_tile(lanes, centres, 60.0, 30.0, step_m=0.25), [50.0, 40.0],
+                               atol=0.25)
+
+
+def test_offset_sign_is_right_of_the_driving_direction():
+    lane = [np.array([[0.0, 0.0], [10.0, 0.0]])]  # drives towards +x
+    points = np.array([[5.0, -0.4], [5.0, 0.7], [5.0, 0.7], [5.0, 3.0]])
+    headings = np.array([0.0, 0.1, np.pi, 0.0])  # the third drives against the lane, the fourth is too far
+    match = match_points_to_lanes(points, headings, lane, max_distance_m=2.5, yaw_tolerance_rad=np.radians(30))
+    np.testing.assert_array_equal(match.lane, [0, 0, -1, -1])
+    np.testing.assert_allclose(match.offset_m[:2], [0.4, -0.7])
+    assert np.isnan(match.offset_m[2:]).all()
+    np.testing.assert_allclose(match.lane_heading[:2], 0.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_lane_match_equals_the_slow_reference(seed):
+    """Random wiggly lanes (long segments, so the k-d tree's short pieces matter) and random points."""
+    rng = np.random.default_rng(seed)
+    polylines = []
+    for _ in range(12):
+        start = rng.uniform(0, 60, 2)
+        steps = rng.normal(0, 1, (int(rng.integers(1, 6)), 2)) * rng.uniform(1, 25)
+        polylines.append(np.vstack([start, start + np.cumsum(steps, axis=0)]))
+    polylines.append(np.array([[5.0, 5.0], [5.0, 5.0], [20.0, 5.0]]))  # a repeated vertex
+    points = rng.uniform(-10, 70, (600, 2))
+    headings = rng.uniform(-np.pi, np.pi, 600)
+    kwargs = dict(max_distance_m=3.0, yaw_tolerance_rad=np.radians(45))
+    got = match_points_to_lanes(points, headings, polylines, piece_m=1.5, chunk=97, **kwargs)
+    lanes, offsets = reference_match(points, headings, polylines, **kwargs)
+    assert (lanes >= 0).sum() > 50  # the test exercises matches, not only misses
+    np.testing.assert_array_equal(got.lane, lanes)
+    np.testing.assert_allclose(got.offset_m, offsets, atol=1e-9)
+
+
+def test_ks_distance_and_range_coverage():
+    from scipy.stats import ks_2samp
+
+    rng = np.random.default_rng(0)
+    for a, b in [(rng.normal(0, 1, 300), rng.normal(0.4, 2, 211)), (rng.integers(0, 4, 50), rng.integers(1, 6, 80))]:
+        assert ks_distance(a, b) == pytest.approx(ks_2samp(a, b).statistic)
+    assert ks_distance(np.arange(10), np.arange(10)) == 0.0
+    assert ks_distance(np.zeros(3), np.ones(4)) == 1.0
+    assert math.isnan(ks_distance(np.zeros(0), np.ones(4)))
+    a = np.arange(101.0)  # p1 = 1, p99 = 99
+    assert range_coverage(a, np.array([0.5, 1.0, 50.0, 99.0, 100.0])) == pytest.approx(3 / 5)
+
+
+def test_comparison_is_sorted_by_ks_and_signed_statistics_differ_by_difference():
+    a = {"speed_mps": np.array([10.0, 10.0, 12.0]), "lateral_offset_lane_m": np.array([0.2, 0.3, 0.4]),
+         "tile_has_gt": np.array([1.0, 1.0, 0.0, 0.0]), "gap_s": np.array([0.5, 0.5])}
+    b = {"speed_mps": np.array([5.0, 5.0, 6.0]), "lateral_offset_lane_m": np.array([-0.1, 0.0, 0.35]),
+         "tile_has_gt": np.array([1.0, 1.0, 1.0, 0.0]), "track_points": np.array([3.0])}
+    rows = compare_statistics(a, b)
+    assert [r["statistic"] for r in rows] == ["speed_mps", "lateral_offset_lane_m", "tile_has_gt"]
+    speed, offset, gt = rows
+    assert speed["ks"] == 1.0 and speed["ratio"] == pytest.approx(0.5)
+    assert math.isnan(offset["ratio"]) and offset["difference"] == pytest.approx(-0.3)
+    assert gt["centre_a"] == 0.5 and gt["centre_b"] == 0.75 and gt["ks"] == pytest.approx(0.25)
+
+
+# ---------------------------------------------------------------------------------------------------
+# One dataset: a straight two-way road with a junction connector, trails at known offsets
+# ---------------------------------------------------------------------------------------------------
+
+
+def _road_dataset(path: Path, *, lefthand: bool = False) -> Path:
+    """Two lanes along x (eastbound at y = -1.75, westbound at y = +1.75), a connector curving north at
+    the east end; east- and westbound cars drive 0.3 m to the kerb side of their lane (right in
+    right-hand traffic, left, i.e. mirrored, in left-hand traffic), sampled every 0.5 s at 10 m/s;
+    one parked car."""
+    kerb = -1.0 if lefthand else 1.0
+    east_y, west_y = (-1.75, 1.75) if not lefthand else (1.75, -1.75)
+    lanes = [Lane("east", "lane", np.array([[0.0, east_y], [200.0, east_y]]), ("turn",), 3.5),
+             Lane("west", "lane", np.array([[200.0, west_y], [0.0, west_y]]), (), 3.5),
+             Lane("turn", "connector", np.array([[200.0, east_y], [210.0, east_y + 2], [215.0, east_y + 10]]), (),
+                  3.5)]
+    columns = {k: [] for k in ("trail_id", "t", "x", "y", "yaw", "speed", "width")}
+    for k in range(6):
+        t = np.arange(0.0, 18.0, 0.5)
+        x = 5.0 + 10.0 * t
+        eastbound = k % 2 == 0
+        y = np.full(len(t), east_y - kerb * 0.3 if eastbound else west_y + kerb * 0.3)
+        if not eastbound:
+            x = 200.0 - x
+        columns["trail_id"] += [f"car{k}"] * len(t)
+        columns["t"] += list(t + k)
+        columns["x"] += list(x)
+        columns["y"] += list(y)
+        columns["yaw"] += [0.0 if eastbound else np.pi] * len(t)
+        columns["speed"] += [np.nan] * len(t)  # derived from the positions
+        columns["width"] += [1.8] * len(t)
+    for i in range(10):  # parked, no yaw
+        for key, value in (("trail_id", "parked"), ("t", float(i)), ("x", 50.0), ("y", 5.0), ("yaw", np.nan),
+                           ("speed", 0.0), ("width", 1.8)):
+            columns[key].append(value)
+    trails = make_trails(**{k: (np.asarray(v) if k != "trail_id" else v) for k, v in columns.items()})
+    write_dataset(path, DatasetMeta(name=path.name, lefthand=lefthand), trails, lanes)
+    return path
+
+
+@pytest.mark.parametrize("lefthand", [False, True])
+def test_measure_dataset_on_a_known_road(tmp_path, lefthand):
+    data = measure_dataset(read_dataset(_road_dataset(tmp_path / "road", lefthand=lefthand), derive=False),
+                           settings=StatsSettings(min_tile_lane_m=10.0))
+    v = data.values
+    # +0.3 m towards the kerb, whichever side the kerb is on; headings of motion along the lane
+    np.testing.assert_allclose(v["lateral_offset_lane_m"], 0.3, atol=1e-9)
+    np.testing.assert_allclose(v["heading_vs_lane_deg"], 0.0, atol=1e-6)
+    np.testing.assert_allclose(v["yaw_vs_motion_deg"], 0.0, atol=1e-6)
+    assert len(v["lateral_offset_connector_m"]) == 0 and v["on_lane"].mean() == 1.0
+    np.testing.assert_allclose(sorted(v["gap_s"]), [0.5] * (6 * 35) + [1.0] * 9)  # the parked car: every 1 s
+    assert sorted(v["track_points"]) == [10] + [36] * 6
+    np.testing.assert_allclose(sorted(v["track_duration_s"]), [9.0] + [17.5] * 6)
+    np.testing.assert_allclose(sorted(v["track_length_m"]), [0.0] + [175.0] * 6)
+    assert v["stationary"].sum() == 10 and np.median(v["speed_mps"]) == pytest.approx(10.0)
+    # 60 x 30 m tiles along the road: every tile holds road, every GT tile holds both directions
+    assert data.counts["tiles"] == len(v["gt_lines_per_tile"]) >= 3
+    assert v["tile_has_gt"].mean() == 1.0 and np.all(v["gt_lines_per_tile"] >= 2)
+    assert np.all(v["trails_per_lane_km"] > 0) and np.all(v["points_per_lane_km"] >= v["trails_per_lane_km"])
+    assert data.counts["lane_km"] == pytest.approx(0.4 + np.hypot(10, 2) / 1000 + np.hypot(5, 8) / 1000, abs=1e-3)
+
+
+def test_offset_on_a_connector_counts_as_connector(tmp_path):
+    path = _road_dataset(tmp_path / "road")
+    dataset = read_dataset(path, derive=False)
+    # one car along the connector's first leg at 5 m/s, 0.2 m to its left
+    leg = np.array([10.0, 2.0]) / np.hypot(10, 2)
+    left = np.array([-leg[1], leg[0]])
+    s = np.linspace(1.0, 9.0, 9)
+    xy = np.array([200.0, -1.75]) + s[:, None] * leg * np.hypot(10, 2) / 10 + 0.2 * left
+    extra = make_trails(trail_id=["turner"] * 9, t=s / 5, x=xy[:, 0], y=xy[:, 1], width=np.full(9, 1.8))
+    import pandas as pd
+
+    trails = pd.concat([dataset.trails, extra], ignore_index=True)
+    write_dataset(tmp_path / "road2", dataset.meta, trails, dataset.lanes)
+    v = measure_dataset(read_dataset(tmp_path / "road2", derive=False)).values
+    assert len(v["lateral_offset_connector_m"]) >= 7
+    np.testing.assert_allclose(np.median(v["lateral_offset_connector_m"]), -0.2, atol=1e-6)
+    assert "yaw_vs_motion_deg" in v  # from the other cars; the turner has no stored yaw
+
+
+def test_without_lanes_only_trail_statistics(tmp_path):
+    dataset = read_dataset(_road_dataset(tmp_path / "road"), derive=False)
+    write_dataset(tmp_path / "bare", dataset.meta, dataset.trails)
+    data = measure_dataset(read_dataset(tmp_path / "bare", derive=False))
+    assert {"speed_mps", "gap_s", "track_length_m"} <= set(data.values)
+    assert "lateral_offset_lane_m" not in data.values and "tile_has_gt" not in data.values
+    assert "no lanes.geojson" in data.notes[0]
+
+
+# ---------------------------------------------------------------------------------------------------
+# The entry point
+# ---------------------------------------------------------------------------------------------------
+
+
+def test_entry_point_writes_the_report(compose_cfg, tiny_town):
+    """The same folder against itself: every KS distance is 0, every ratio 1; files in the run folder."""
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", "split=val", "dataset@compare=folder",
+                       f"compare.path={tiny_town}", "compare_split=val", *SMALL_TILE], config_name="trail_stats")
+    record = trail_stats(cfg)
+    out = Path(cfg.paths.output_dir) / "trail_stats"
+    assert sorted(p.name for p in out.iterdir()) == ["lateral_offset.png", "overview.png", "trail_stats.json",
+                                                     "trail_stats.md"]
+    assert json.loads((out / "trail_stats.json").read_text()) == json.loads(json.dumps(record))
+    rows = record["comparison"]
+    assert {r["statistic"] for r in rows} == set(STATISTICS) - {"yaw_vs_motion_deg"}  # no stored yaw
+    # the synthetic towns have no junction connectors: that row is there, empty, and sorted last
+    assert rows[-1]["statistic"] == "lateral_offset_connector_m" and rows[-1]["ks"] is None
+    assert all(r["ks"] == 0 for r in rows[:-1])
+    assert all(r["ratio"] == pytest.approx(1.0) for r in rows if r["kind"] != "signed" and r["ratio"] is not None)
+    assert record["datasets"][0]["counts"]["trails"] == 60
+    assert "| statistic (sorted by KS)" in (out / "trail_stats.md").read_text()
+
+
+def test_entry_point_single_dataset(compose_cfg, tiny_town, capsys):
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", *SMALL_TILE], config_name="trail_stats")
+    record = trail_stats(cfg)
+    assert record["comparison"] is None and len(record["datasets"]) == 1
+    printed = capsys.readouterr().out
+    assert "GT lines per tile" in printed and "report written to" in printed
+
+
+@pytest.mark.parametrize("override, message", [
+    ("compare_split=test", "compare_split=test: dataset 'commonroad' has no test split"),
+    ("stats.max_offset_m=-1", "stats.max_offset_m=-1"),
+    ("split=vall", "split='vall'"),
+])
+def test_bad_settings_are_config_errors(compose_cfg, tiny_town, override, message):
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", "dataset@compare=commonroad", override],
+                      config_name="trail_stats")
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        trail_stats(cfg)
+
+
+def test_bad_trail_file_names_file_field_and_value(compose_cfg, tmp_path):
+    road = _road_dataset(tmp_path / "data" / "road")
+    dataset = read_dataset(road, derive=False)
+    trails = dataset.trails.copy()
+    trails.loc[3, "t"] = trails.loc[2, "t"]  # not strictly increasing
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.Table.from_pandas(trails, preserve_index=False), road / "trails.parquet")
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tmp_path / 'data'}"], config_name="trail_stats")
+    with pytest.raises(TrailFormatError, match=r"trails\.parquet: column 't': row 3 .*car0"):
+        trail_stats(cfg)
+
+
+# ---------------------------------------------------------------------------------------------------
+# The shared real samples
+# ---------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.skipif(not (REAL_DATA / "av2").is_dir() or not (REAL_DATA / "commonroad").is_dir(),
+                    reason=f"real samples absent at {REAL_DATA}")
+def test_real_samples_av2_against_commonroad(compose_cfg):
+    cfg = compose_cfg(["dataset=av2", "split=val", "dataset@compare=commonroad", "compare_split=val",
+                       f"paths.data_root={REAL_DATA}"], config_name="trail_stats")
+    record = trail_stats(cfg)
+    av2, commonroad = ({n: s for n, s in d["summaries"].items()} for d in record["datasets"])
+    for summaries in (av2, commonroad):
+        assert summaries["gap_s"]["p50"] == pytest.approx(0.1, abs=0.01)  # 10 Hz boxes and NGSIM/inD tracks
+        assert summaries["on_lane"]["mean"] > 0.8  # moving vehicles drive on their lanes
+        assert abs(summaries["lateral_offset_lane_m"]["p50"]) < 0.5
+        assert summaries["tile_has_gt"]["mean"] > 0.5
+        assert summaries["lateral_offset_connector_m"]["n"] > 0  # both maps have junction connectors
+    assert av2["stationary"]["mean"] > commonroad["stationary"]["mean"]  # parked cars around the AV2 ego
+    assert [d["counts"]["trails"] for d in record["datasets"]] == [165, 203]  # as the README's table says
+    assert record["comparison"][0]["ks"] >= record["comparison"][-1]["ks"]
