@@ -19,6 +19,7 @@ from trailtr_pl.trail_stats import (
     STATISTICS,
     StatsSettings,
     compare_statistics,
+    driven_length_per_tile,
     ks_distance,
     lane_length_per_tile,
     lattice_tile_index,
@@ -127,6 +128,15 @@ def test_tile_counts_are_rows_and_distinct_trails():
     points, trails = tile_counts(tile_of_row, codes, 4)
     np.testing.assert_array_equal(points, [3, 2, 2, 0])
     np.testing.assert_array_equal(trails, [2, 2, 1, 0])
+
+
+def test_driven_length_per_tile_counts_steps_from_the_tile_within_a_trail():
+    xy = np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 5.0], [100.0, 5.0], [0.0, 0.0], [0.0, 2.0]])
+    codes = np.array([0, 0, 0, 0, 1, 1])
+    tile_of_row = np.array([0, 1, 1, 0, 1, -1])
+    # trail 0: 5 m from tile 0, 1 m from tile 1, the 97 m gap left out, none from its last row;
+    # trail 1: 2 m from tile 1; the step from trail 0's last row to trail 1's first is no step
+    np.testing.assert_allclose(driven_length_per_tile(tile_of_row, codes, xy, 3, max_step_m=50.0), [5.0, 3.0, 0.0])
 
 
 def test_lane_length_per_tile():
@@ -253,6 +263,11 @@ def test_measure_dataset_on_a_known_road(tmp_path, lefthand):
     assert data.counts["tiles"] == len(v["gt_lines_per_tile"]) >= 3
     assert v["tile_has_gt"].mean() == 1.0 and np.all(v["gt_lines_per_tile"] >= 2)
     assert np.all(v["trails_per_lane_km"] > 0) and np.all(v["points_per_lane_km"] >= v["trails_per_lane_km"])
+    # the parked car counts as stationary but not as trail amount: 6 moving cars over 400 m of road
+    # lanes and 28 m of connector, each driving 175 m of it
+    lane_km = data.counts["lane_km"]
+    assert v["trail_km_per_lane_km"].mean() == pytest.approx(6 * 0.175 / lane_km, rel=0.05)
+    np.testing.assert_allclose(np.sort(v["moving_speed_mps"]), 10.0)
     assert data.counts["lane_km"] == pytest.approx(0.4 + np.hypot(10, 2) / 1000 + np.hypot(5, 8) / 1000, abs=1e-3)
 
 

@@ -9,11 +9,12 @@ The split is read as training and evaluation read it (``prepare`` cache, ``read_
 ``prepare_trails`` with the ``data`` settings, the fixed edge-to-edge evaluation grid ``grid_tiles``,
 ground truth ``tile_targets`` of the support-filtered lanes). Statistics, pooled over the split's folders:
 
-- per tile of the grid: trails and trail points per km of map lane in the tile (tiles with at least
+- per tile of the grid: moving trails, moving trail points and km driven per km of map lane in the
+  tile (rows at >= ``data.min_speed_mps``, the ones the trail grid rasterises; tiles with at least
   ``min_tile_lane_m`` of lane), km of map lane, GT lines, and whether the tile has any GT line;
 - per trail: duration, driven length and number of points; per pair of consecutive samples: the gap
-  (time between them); per row: speed (the stored one, derived from positions where unknown) and
-  whether it is stationary (below ``stationary_speed_mps``);
+  (time between them); per row: speed (the stored one, derived from positions where unknown), whether
+  it is stationary (below ``stationary_speed_mps``), and the speed of the rows that are not;
 - per moving point (motion speed >= ``min_speed_mps``, heading = direction of motion from the
   positions, as the trail grid bins it): the signed lateral offset from the nearest map lane whose
   direction is within ``yaw_tolerance_deg`` and that lies within ``max_offset_m``, split by lane kind
@@ -63,8 +64,9 @@ if TYPE_CHECKING:
 # name -> (label, unit, level, kind): kind "values" (a distribution of magnitudes), "signed" (a distribution
 # around 0: compared by difference, not ratio) or "share" (0/1 per item, summarised by its mean).
 STATISTICS: dict[str, tuple[str, str, str, str]] = {
-    "trails_per_lane_km": ("trails per lane-km", "1/km", "tile", "values"),
-    "points_per_lane_km": ("trail points per lane-km", "1/km", "tile", "values"),
+    "trails_per_lane_km": ("moving trails per lane-km", "1/km", "tile", "values"),
+    "points_per_lane_km": ("moving trail points per lane-km", "1/km", "tile", "values"),
+    "trail_km_per_lane_km": ("km driven per lane-km (passes)", "km/km", "tile", "values"),
     "lane_km_per_tile": ("map lane length per tile", "km", "tile", "values"),
     "gt_lines_per_tile": ("GT lines per tile", "", "tile", "values"),
     "tile_has_gt": ("tiles with GT", "share", "tile", "share"),
@@ -73,6 +75,7 @@ STATISTICS: dict[str, tuple[str, str, str, str]] = {
     "track_points": ("points per track", "", "trail", "values"),
     "gap_s": ("gap between consecutive samples", "s", "sample", "values"),
     "speed_mps": ("speed", "m/s", "row", "values"),
+    "moving_speed_mps": ("speed of the moving rows", "m/s", "moving row", "values"),
     "stationary": ("stationary rows", "share", "row", "share"),
     "lateral_offset_lane_m": ("lateral offset from lane, road lanes", "m", "moving point", "signed"),
     "lateral_offset_connector_m": ("lateral offset from lane, junction connectors", "m", "moving point", "signed"),
@@ -80,6 +83,7 @@ STATISTICS: dict[str, tuple[str, str, str, str]] = {
     "heading_vs_lane_deg": ("heading of motion minus lane heading", "deg", "moving point", "signed"),
     "yaw_vs_motion_deg": ("recorded yaw minus heading of motion", "deg", "moving point", "signed"),
 }
+MAX_STEP_M = 50.0  # prepare_trails' max_segment_m: a longer step between two samples is a tracking gap
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -161,6 +165,19 @@ def tile_counts(tile_of_row: np.ndarray, codes: np.ndarray, num_tiles: int) -> t
     pairs = np.unique(tile_of_row[inside] * (int(codes.max(initial=0)) + 1) + codes[inside])
     trails = np.bincount(pairs // (int(codes.max(initial=0)) + 1), minlength=num_tiles)
     return points.astype(np.float64), trails.astype(np.float64)
+
+
+def driven_length_per_tile(tile_of_row: np.ndarray, codes: np.ndarray, xy: np.ndarray, num_tiles: int, *,
+                           max_step_m: float = np.inf) -> np.ndarray:
+    """(T,) metres driven from the rows of each tile to the next row of the same trail (steps longer
+    than ``max_step_m`` left out), from the (N,) tile of each row (-1: not counted)."""
+    tile_of_row = np.asarray(tile_of_row, dtype=np.int64)
+    codes = np.asarray(codes)
+    if len(codes) < 2:
+        return np.zeros(num_tiles)
+    step = np.hypot(*np.diff(np.asarray(xy, dtype=np.float64).reshape(-1, 2), axis=0).T)
+    counted = (codes[1:] == codes[:-1]) & (tile_of_row[:-1] >= 0) & (step <= max_step_m)
+    return np.bincount(tile_of_row[:-1][counted], weights=step[counted], minlength=num_tiles)
 
 
 def lane_length_per_tile(polylines: Sequence[np.ndarray], centres: np.ndarray, width_m: float, height_m: float,
@@ -393,6 +410,7 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
     speed = derived["speed"].to_numpy(np.float64)
     out.values["speed_mps"] = speed[np.isfinite(speed)]
     out.values["stationary"] = (out.values["speed_mps"] < settings.stationary_speed_mps).astype(np.float64)
+    out.values["moving_speed_mps"] = out.values["speed_mps"][out.values["speed_mps"] >= settings.stationary_speed_mps]
     out.counts.update(trails=int(codes.max(initial=-1) + 1), rows=len(trails))
 
     heading, motion_speed = motion_of(trails)
@@ -433,10 +451,16 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
     centres = np.array([[tile.cx, tile.cy] for tile in tiles]).reshape(-1, 2)
     width, height = tile_size.width_m, tile_size.height_m
     lane_m = lane_length_per_tile(polylines, centres, width, height)
-    points, trail_counts = tile_counts(lattice_tile_index(xy, centres, width, height), codes, len(tiles))
+    # Trail amount as the trail grid sees it: rows moving at >= data.min_speed_mps (parked cars are not
+    # rasterised), and the steps they start (<= MAX_STEP_M: longer ones are tracking gaps, as in prepare_trails).
+    row_tile = lattice_tile_index(xy, centres, width, height)
+    row_tile[~(speed >= settings.raster_min_speed_mps)] = -1
+    points, trail_counts = tile_counts(row_tile, codes, len(tiles))
+    driven = driven_length_per_tile(row_tile, codes, xy, len(tiles), max_step_m=MAX_STEP_M)
     enough = lane_m >= settings.min_tile_lane_m
     out.values["trails_per_lane_km"] = trail_counts[enough] / (lane_m[enough] / 1000)
     out.values["points_per_lane_km"] = points[enough] / (lane_m[enough] / 1000)
+    out.values["trail_km_per_lane_km"] = driven[enough] / lane_m[enough]
     out.values["lane_km_per_tile"] = lane_m / 1000
     iterator = tiles
     if progress and len(tiles) >= 100:
