@@ -343,6 +343,13 @@ def test_bad_settings_are_config_errors(compose_cfg, tiny_town, override, messag
         trail_stats(cfg)
 
 
+def test_folder_preset_without_path_is_a_config_error(compose_cfg, tiny_town):
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", "dataset@compare=folder"],
+                      config_name="trail_stats")
+    with pytest.raises(ConfigError, match=r"compare: cannot be resolved .*compare\.path=DIR"):
+        trail_stats(cfg)
+
+
 def test_bad_trail_file_names_file_field_and_value(compose_cfg, tmp_path):
     road = _road_dataset(tmp_path / "data" / "road")
     dataset = read_dataset(road, derive=False)

@@ -660,6 +660,23 @@ def _measure_split(label: str, folders: Sequence[Path], settings: StatsSettings,
     return pool(label, parts)
 
 
+def _resolved(cfg: Any, key: str) -> dict[str, Any]:
+    """The dataset preset at ``key`` as plain containers; a missing value (``dataset=folder`` without
+    ``dataset.path``) is a ConfigError naming it."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from trailtr_pl.errors import ConfigError
+
+    try:
+        return OmegaConf.to_container(cfg[key], resolve=True, throw_on_missing=True)
+    except OmegaConfBaseException as error:
+        missing = getattr(error, "full_key", None) or key
+        raise ConfigError(f"{key}: cannot be resolved ({type(error).__name__} at {missing}: "
+                          f"{str(error).splitlines()[0]}); a folder preset needs its path, e.g. "
+                          f"{key}.path=DIR") from None
+
+
 def _check_compare_split(cfg: Any) -> str:
     from trailtr_pl.settings import check_split
 
@@ -683,7 +700,6 @@ def settings_from_config(cfg: Any) -> StatsSettings:
 def trail_stats(cfg: Any) -> dict[str, Any]:
     """Entry point: measure ``dataset``/``split`` (and ``compare``/``compare_split``), print, write the report."""
     from hydra.utils import instantiate
-    from omegaconf import OmegaConf
 
     from trailtr_pl.atomic import atomic_directory
     from trailtr_pl.prepare import prepare_dataset, prepare_from_config
@@ -691,16 +707,17 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
 
     began = time.perf_counter()
     check_grid(cfg)
+    _resolved(cfg, "dataset")
     split = check_split(cfg)
-    compare_split = _check_compare_split(cfg) if cfg.get("compare") is not None else None
+    other = _resolved(cfg, "compare") if cfg.get("compare") is not None else None
+    compare_split = _check_compare_split(cfg) if other is not None else None
     settings = settings_from_config(cfg)
     datamodule = instantiate(cfg.data)  # only for its tile and target settings: the ones training uses
     tile_size, targets = datamodule.tile_size, datamodule.targets
 
     datasets = [_measure_split(f"{cfg.dataset.name}/{split}", prepare_from_config(cfg, only=[split])[split],
                                settings, tile_size, targets)]
-    if compare_split is not None:
-        other = OmegaConf.to_container(cfg.compare, resolve=True)
+    if other is not None:
         folders = prepare_dataset(name=other["name"], splits=other.get("splits") or {}, cache_dir=cfg.paths.cache_dir,
                                   only=[compare_split], rebuild=bool(cfg.get("rebuild", False)))[compare_split]
         datasets.append(_measure_split(f"{other['name']}/{compare_split}", folders, settings, tile_size, targets))
