@@ -724,11 +724,10 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
 
     rows = compare_statistics(datasets[0].values, datasets[1].values) if len(datasets) == 2 else None
     if rows is None:
-        table = single_table(datasets[0])
-        text = table
+        text = single_table(datasets[0])
     else:
-        table = comparison_table(datasets[0], datasets[1], rows)
-        text = table + "\n\n" + differences_text(datasets[0], datasets[1], rows)
+        text = comparison_table(datasets[0], datasets[1], rows) + "\n\n" + differences_text(datasets[0], datasets[1],
+                                                                                            rows)
     print(text)
 
     output_dir = Path(cfg.paths.output_dir)
