@@ -19,14 +19,15 @@ def job_metrics(ap: float) -> dict[str, float]:
             "val/AP_directed": ap * 0.9, "val/AP_masked": ap}
 
 
-def fabricate_sweep(root: Path, *, broken_job: int = 4, absent_job: int = 5) -> tuple[Path, dict[int, float]]:
+def fabricate_sweep(root: Path, *, broken_job: int = 4, absent_job: int = 5,
+                    experiment: str = "sigma_sweep") -> tuple[Path, dict[int, float]]:
     """A 2 x 3 sweep (model from the sweeper params, sigma from the command line) on nuscenes_geo.
 
     Job ``broken_job`` has a folder but no metrics.json; job ``absent_job`` has no folder at all.
     Jobs record their overrides in metrics.json, except job 1, whose only record is .hydra/overrides.yaml.
     """
     sweep = root / "multirun" / "2025-01-01_00-00-00"
-    task = ["experiment=sigma_sweep", "dataset=nuscenes_geo", f"sigma={','.join(SIGMAS)}", "trainer.max_epochs=2"]
+    task = [f"experiment={experiment}", "dataset=nuscenes_geo", f"sigma={','.join(SIGMAS)}", "trainer.max_epochs=2"]
     multirun = {"hydra": {"overrides": {"task": task}, "sweeper": {"params": {"model": ",".join(MODELS)}},
                           "sweep": {"dir": str(sweep)}, "job": {"name": "train"}}, "bins": 6}
     sweep.mkdir(parents=True)
@@ -35,7 +36,7 @@ def fabricate_sweep(root: Path, *, broken_job: int = 4, absent_job: int = 5) -> 
     for number, (model, sigma) in enumerate((m, s) for m in MODELS for s in SIGMAS):
         if number == absent_job:
             continue
-        overrides = [f"model={model}", "experiment=sigma_sweep", "dataset=nuscenes_geo", f"sigma={sigma}",
+        overrides = [f"model={model}", f"experiment={experiment}", "dataset=nuscenes_geo", f"sigma={sigma}",
                      "trainer.max_epochs=2"]
         job = sweep / str(number)
         (job / ".hydra").mkdir(parents=True)
@@ -54,8 +55,9 @@ def fabricate_sweep(root: Path, *, broken_job: int = 4, absent_job: int = 5) -> 
 
 
 def table_rows(markdown: str) -> dict[str, dict[str, str]]:
-    """Markdown table -> {job number: {column: cell}}."""
-    lines = [line for line in markdown.splitlines() if line.startswith("|")]
+    """The summary's job table -> {job number: {column: cell}}."""
+    lines = markdown.split("## Paper")[0].splitlines()
+    lines = [line for line in lines if line.startswith("|")]
     header = [cell.strip() for cell in lines[0].strip("|").split("|")]
     rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines[2:]]
     return {row[0]: dict(zip(header, row, strict=True)) for row in rows}
@@ -82,7 +84,7 @@ def test_load_sweep_reads_jobs_and_marks_failed_and_missing(tmp_path: Path) -> N
 
 
 def test_markdown_table_has_a_row_per_job_with_varied_settings(tmp_path: Path) -> None:
-    sweep_dir, aps = fabricate_sweep(tmp_path)
+    sweep_dir, aps = fabricate_sweep(tmp_path, experiment="table3_sigma")
     out = write_summary(sweep_dir, out=tmp_path / "results" / "sigma.md", write_latex=True)
     text = out.read_text()
     rows = table_rows(text)
@@ -100,14 +102,22 @@ def test_markdown_table_has_a_row_per_job_with_varied_settings(tmp_path: Path) -
         assert row["wall time"] == f"0:01:{5 + number:02d}"
     assert rows["4"]["status"] == "failed" and rows["4"]["AP"] == "–"
     assert rows["5"]["status"] == "missing" and rows["5"]["sigma"] == "4"
-    # The paper's nuScenes-geo AP applies to the learned model's rows only.
-    assert {rows[n]["paper AP"] for n in "012"} == {"44.6"}
+    # The paper's Table 3 figure of each sigma applies to the learned model's rows only.
+    assert [rows[n]["paper AP"] for n in "012"] == ["44.1", "44.6", "41.5"]
     assert {rows[n]["paper AP"] for n in "345"} == {"–"}
+    assert {rows[n]["paper trend holds here?"] for n in "345"} == {"–"}
     assert "python -m trailtr_pl.train --multirun" in text and "abc1234" in text
     assert "1 failed, 1 missing" in text
     assert out.with_suffix(".png").stat().st_size > 0
     tex = out.with_suffix(".tex").read_text()
     assert "\\begin{tabular}" in tex and "rule\\_based" in tex and tex.count("\\\\") == 7
+
+
+def test_a_sweep_without_a_paper_analogue_says_so(tmp_path: Path) -> None:
+    sweep_dir, _ = fabricate_sweep(tmp_path)
+    text = write_summary(sweep_dir, out=tmp_path / "s.md").read_text()
+    assert {row["paper AP"] for row in table_rows(text).values()} == {"–"}
+    assert "No table of the paper has an analogue in this sweep" in text
 
 
 def test_missing_paper_values_file_prints_dashes(tmp_path: Path) -> None:

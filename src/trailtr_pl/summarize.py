@@ -3,12 +3,21 @@
 Reads the sweep's ``multirun.yaml`` (the command: ``hydra.overrides.task`` and ``hydra.sweeper.params``)
 and every job folder's ``metrics.json`` (written by ``trailtr_pl.train``), falling back on the job's
 ``.hydra/overrides.yaml`` for its settings. Writes a markdown table (one row per job: the settings that
-differ between jobs, AP, AP@0.5/1.0/1.5, directed AP in percent, the paper's AP where
-``sweeps/paper_values.yaml`` has one, wall time), a bar plot of AP beside it, and optionally a LaTeX
-table. Jobs of the sweep grid without a folder, and folders without metrics, are listed as such.
+differ between jobs, AP, AP@0.5/1.0/1.5, directed AP in percent, the paper's AP for the analogous row
+of ``sweeps/paper_values.yaml``, whether the paper's ordering of its rows holds here, wall time), a bar
+plot of AP beside it, and optionally a LaTeX table. Jobs of the sweep grid without a folder, and
+folders without metrics, are listed as such.
 
 The sweep's name is its ``experiment`` override, or the sweep folder's name without one; it names the
-output files and the section of ``paper_values.yaml`` that applies (``"*"`` applies to every sweep).
+output files and picks the paper rows whose analogues are jobs of that sweep.
+
+Run-to-run spread: jobs that differ only in ``seed`` are repeats; the pooled standard deviation of
+their AP is the sweep's spread (or ``--spread``). In the trend column a difference smaller than twice
+the spread counts as no difference; without a spread, every difference at the printed precision counts.
+
+Given an earlier summary (``sweeps/results/<name>.md``) instead of a folder, it re-renders that
+summary from the figures it records (nothing is rerun), with the paper and trend columns of today's
+``paper_values.yaml``; ``--note`` adds a line saying where the figures come from.
 """
 
 from __future__ import annotations
@@ -17,6 +26,8 @@ import argparse
 import itertools
 import json
 import math
+import re
+import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,6 +79,8 @@ class Sweep:
     directory: Path
     command: str
     jobs: list[Job]
+    notes: list[str] = field(default_factory=list)  # extra "- note:" lines of the summary
+    commits: list[str] | None = None  # as recorded by an earlier summary (else from the jobs)
 
 
 def _key(override_key: str) -> str:
@@ -163,13 +176,100 @@ def metric_stage(jobs: Sequence[Job]) -> str:
     return "test" if done and all("test/AP" in job.metrics for job in done) else "val"
 
 
-def paper_value(paper: dict[str, Any], sweep: str, job: Job) -> float | None:
-    """The paper's AP (percent) for the job: the first entry of the sweep's section, then of "*", whose
-    ``match`` settings all equal the job's."""
-    for entry in [*(paper.get(sweep) or []), *(paper.get("*") or [])]:
-        if all(job.setting(k) == str(v) for k, v in (entry.get("match") or {}).items()):
-            return float(entry["AP"])
+# ---------------------------------------------------------------------------------- the paper's figures
+
+
+@dataclass(frozen=True)
+class Analogue:
+    """Jobs of ``sweep`` whose settings equal every one of ``match`` play a paper row's part."""
+
+    sweep: str
+    match: dict[str, Any]
+    real_data: bool = False
+
+    def describe(self) -> str:
+        text = ", ".join(f"{k}={v}" for k, v in self.match.items())
+        return f"{text} (real data)" if self.real_data else text
+
+
+@dataclass(frozen=True)
+class PaperRow:
+    """One figure of one of the paper's tables (``sweeps/paper_values.yaml``) and its analogues here."""
+
+    table: int
+    label: str  # the table's LaTeX label
+    caption: str
+    sweep: str  # the table's analogue sweep
+    labels: dict[str, str]  # column title -> the row's label, as printed
+    ap: float  # percent
+    line: int  # line of the paper's .tex the figure is on
+    analogues: tuple[Analogue, ...] = ()
+    note: str = ""
+
+    def title(self) -> str:
+        return "; ".join(f"{k}: {v}" for k, v in self.labels.items() if v) or MISSING
+
+
+@dataclass(frozen=True)
+class PaperValues:
+    rows: list[PaperRow] = field(default_factory=list)
+    not_for: dict[str, list[Any]] = field(default_factory=dict)  # settings the paper's figures never apply to
+    source: str = ""
+
+
+def load_paper_values(path: Path) -> PaperValues:
+    """The paper's figures from ``paper_values.yaml`` (layout in its header); empty when the file is absent."""
+    data = _read_yaml(Path(path)) or {}
+    rows = []
+    for table in data.get("tables") or []:
+        for row in table.get("rows") or []:
+            analogues = tuple(Analogue(str(a.get("sweep", table.get("sweep"))), dict(a.get("match") or {}),
+                                       bool(a.get("real_data", False))) for a in row.get("analogues") or [])
+            rows.append(PaperRow(int(table["table"]), str(table.get("label", "")), str(table.get("caption", "")),
+                                 str(table.get("sweep", "")),
+                                 {str(k): str(v) for k, v in (row.get("labels") or {}).items()},
+                                 float(row["AP"]), int(row["line"]), analogues, str(row.get("note") or "")))
+    not_for = {str(k): v if isinstance(v, list) else [v] for k, v in (data.get("not_for") or {}).items()}
+    return PaperValues(rows, not_for, str(data.get("source", "")))
+
+
+def _normal(value: Any) -> Any:
+    """A setting as YAML reads it, so that ``true`` / ``True`` and ``2`` / ``2.0`` compare equal."""
+    if isinstance(value, str):
+        try:
+            return yaml.safe_load(value)
+        except yaml.YAMLError:
+            return value
+    return value
+
+
+def same_setting(value: str | None, wanted: Any) -> bool:
+    """Whether a job's setting (a string, None when unknown) is ``wanted``."""
+    if value is None:
+        return False
+    a, b = _normal(value), _normal(wanted)
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return float(a) == float(b)
+    return str(a) == str(b)
+
+
+def paper_row(paper: PaperValues, sweep: str, job: Job) -> PaperRow | None:
+    """The first paper row with an analogue in ``sweep`` whose ``match`` settings all equal the job's."""
+    if any(same_setting(job.setting(k), v) for k, values in paper.not_for.items() for v in values):
+        return None
+    for row in paper.rows:
+        for analogue in row.analogues:
+            if analogue.sweep == sweep and all(same_setting(job.setting(k), v) for k, v in analogue.match.items()):
+                return row
     return None
+
+
+def paper_value(paper: PaperValues, sweep: str, job: Job) -> float | None:
+    """The paper's AP (percent) for the job's analogous row, if it has one."""
+    row = paper_row(paper, sweep, job)
+    return None if row is None else row.ap
 
 
 def _percent(value: float | None) -> str:
@@ -184,6 +284,99 @@ def _duration(seconds: float | None) -> str:
     return f"{hours}:{minutes:02d}:{secs:02d}"
 
 
+# --------------------------------------------------------------------------- spread and the paper's trend
+
+
+def repeat_key(job: Job) -> tuple[tuple[str, str], ...]:
+    """The job's settings apart from its seed: jobs with the same key are repeats of one configuration."""
+    return tuple(sorted((k, v) for k, v in job.overrides.items() if k != "seed"))
+
+
+def seed_spread(jobs: Sequence[Job], ap: Sequence[float | None]) -> tuple[float, int] | None:
+    """Pooled sample standard deviation of AP (percent) over the configurations run with several seeds,
+    and the number of runs it comes from; None without repeats."""
+    groups: dict[tuple[tuple[str, str], ...], list[float]] = {}
+    for job, value in zip(jobs, ap, strict=True):
+        if value is not None:
+            groups.setdefault(repeat_key(job), []).append(value)
+    repeated = [values for values in groups.values() if len(values) >= 2]
+    if not repeated:
+        return None
+    dof = sum(len(values) - 1 for values in repeated)
+    pooled = math.sqrt(sum((len(values) - 1) * statistics.variance(values) for values in repeated) / dof)
+    return pooled, sum(len(values) for values in repeated)
+
+
+def _relation(a: float, b: float, tolerance: float | None) -> int:
+    """1, 0, -1: ``a`` above, level with, below ``b``; level means a difference under ``tolerance``, or,
+    without one, equal at the printed precision (0.1)."""
+    difference = a - b if tolerance is not None else round(a, 1) - round(b, 1)
+    if abs(difference) < (tolerance if tolerance is not None else 1e-9):
+        return 0
+    return 1 if difference > 0 else -1
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One configuration of the sweep (its seed repeats together) with a paper analogue."""
+
+    label: str
+    row: PaperRow
+    ap: float  # mean AP here, percent
+    jobs: tuple[int, ...]  # indices into the sweep's jobs
+
+
+@dataclass(frozen=True)
+class Trend:
+    units: list[Unit]
+    pairs: list[tuple[int, int, int, int]]  # (unit a, unit b, paper relation, relation here)
+    tolerance: float | None  # twice the spread, or None
+
+    def tally(self, unit: int) -> tuple[int, int]:
+        """(pairs in the paper's order, pairs) of the unit against the other units of its paper table."""
+        mine = [p for p in self.pairs if unit in p[:2]]
+        return sum(p[2] == p[3] for p in mine), len(mine)
+
+
+def paper_trend(jobs: Sequence[Job], ap: Sequence[float | None], rows: Sequence[PaperRow | None],
+                labels: Sequence[str], tolerance: float | None) -> Trend:
+    """Every pair of configurations whose analogues are different rows of the same paper table: is it
+    ordered here as in the paper (above, level or below)?"""
+    grouped: dict[tuple[tuple[str, str], ...], list[int]] = {}
+    for index, (job, value, row) in enumerate(zip(jobs, ap, rows, strict=True)):
+        if value is not None and row is not None:
+            grouped.setdefault(repeat_key(job), []).append(index)
+    units = [Unit(labels[idx[0]], rows[idx[0]], statistics.fmean(ap[i] for i in idx), tuple(idx))
+             for idx in grouped.values()]
+    pairs = [(a, b, _relation(units[a].row.ap, units[b].row.ap, None), _relation(units[a].ap, units[b].ap, tolerance))
+             for a, b in itertools.combinations(range(len(units)), 2)
+             if units[a].row != units[b].row and units[a].row.table == units[b].row.table]
+    return Trend(units, pairs, tolerance)
+
+
+def _trend_cell(trend: Trend, job_index: int) -> str:
+    for number, unit in enumerate(trend.units):
+        if job_index in unit.jobs:
+            agree, total = trend.tally(number)
+            if total == 0:
+                return MISSING
+            verdict = "yes" if agree == total else "no" if agree == 0 else "partly"
+            return f"{verdict} ({agree}/{total})"
+    return MISSING
+
+
+def _ordering(items: Sequence[tuple[str, float]], tolerance: float | None) -> str:
+    """``a 44.6 > b 44.1 = c 44.1``: best first, ``=`` between neighbours that are level."""
+    ranked = sorted(items, key=lambda item: -item[1])
+    text = f"{ranked[0][0]} {ranked[0][1]:.1f}" if ranked else MISSING
+    for (_, previous), (label, value) in itertools.pairwise(ranked):
+        text += f" {'=' if _relation(previous, value, tolerance) == 0 else '>'} {label} {value:.1f}"
+    return text
+
+
+# ------------------------------------------------------------------------------------------------ table
+
+
 @dataclass(frozen=True)
 class Table:
     header: list[str]
@@ -192,44 +385,127 @@ class Table:
     paper: list[float | None]
     labels: list[str]  # (rows,) short row labels, for the plot
     status: list[str]  # (rows,) job status, shown on the plot where there is no AP
+    paper_rows: list[PaperRow | None] = field(default_factory=list)
+    trend: Trend | None = None
+    spread: tuple[float, int] | None = None  # (AP std in percent, runs it comes from)
+    spread_source: str = ""
 
 
-def summary_table(sweep: Sweep, paper: dict[str, Any]) -> Table:
-    """One row per job: number, varied settings, metrics in percent, paper AP, wall time, status."""
+def summary_table(sweep: Sweep, paper: PaperValues, spread: float | None = None) -> Table:
+    """One row per job: number, varied settings, metrics in percent, paper AP, paper trend, wall time, status.
+
+    ``spread``: run-to-run standard deviation of AP (percent) to use instead of the one from seed repeats.
+    """
     keys = varied_keys(sweep.jobs)
     stage = metric_stage(sweep.jobs)
-    header = ["job", *(keys or ["overrides"]), *(title for _, title in METRIC_COLUMNS), "paper AP", "wall time",
-              "status"]
-    rows, ap, paper_ap, labels = [], [], [], []
-    for job in sweep.jobs:
+    header = ["job", *(keys or ["overrides"]), *(title for _, title in METRIC_COLUMNS), "paper AP",
+              "paper trend holds here?", "wall time", "status"]
+    values = [[None if job.metrics is None else job.metrics.get(f"{stage}/{name}") for name, _ in METRIC_COLUMNS]
+              for job in sweep.jobs]
+    ap = [None if v[0] is None or not math.isfinite(v[0]) else 100 * v[0] for v in values]
+    labels = [", ".join(f"{k}={job.overrides.get(k, MISSING)}" for k in keys if k != "seed") if keys
+              else f"job {job.number}" for job in sweep.jobs]
+    references = [paper_row(paper, sweep.name, job) for job in sweep.jobs]
+    measured = seed_spread(sweep.jobs, ap)
+    if spread is not None:
+        spread_info, source = (float(spread), 0), "given (--spread)"
+    elif measured is not None:
+        spread_info, source = measured, f"pooled over {measured[1]} runs that differ only in seed"
+    else:
+        spread_info, source = None, ""
+    trend = paper_trend(sweep.jobs, ap, references, labels, None if spread_info is None else 2 * spread_info[0])
+    rows = []
+    for index, job in enumerate(sweep.jobs):
         settings = [job.overrides.get(k, MISSING) for k in keys] if keys else [
             " ".join(f"{k}={v}" for k, v in job.overrides.items()) or "(defaults)"]
-        values = [None if job.metrics is None else job.metrics.get(f"{stage}/{name}") for name, _ in METRIC_COLUMNS]
-        reference = paper_value(paper, sweep.name, job)
-        rows.append([str(job.number), *settings, *map(_percent, values),
-                     MISSING if reference is None else f"{reference:.1f}", _duration(job.wall_seconds), job.status])
-        ap.append(None if values[0] is None else 100 * values[0])
-        paper_ap.append(reference)
-        labels.append(", ".join(f"{k}={job.overrides.get(k, MISSING)}" for k in keys) if keys else f"job {job.number}")
-    return Table(header, rows, ap, paper_ap, labels, [job.status for job in sweep.jobs])
+        reference = references[index]
+        rows.append([str(job.number), *settings, *map(_percent, values[index]),
+                     MISSING if reference is None else f"{reference.ap:.1f}", _trend_cell(trend, index),
+                     _duration(job.wall_seconds), job.status])
+    return Table(header, rows, ap, [None if r is None else r.ap for r in references], labels,
+                 [job.status for job in sweep.jobs], references, trend, spread_info, source)
 
 
-def markdown(sweep: Sweep, table: Table, plot_name: str | None) -> str:
-    commits = sorted({job.git_commit for job in sweep.jobs if job.git_commit})
+def _paper_tables(sweep: Sweep, paper: PaperValues) -> list[int]:
+    """The paper tables that this sweep stands for, or that have a row with an analogue in it."""
+    numbers = [row.table for row in paper.rows
+               if row.sweep == sweep.name or any(a.sweep == sweep.name for a in row.analogues)]
+    return list(dict.fromkeys(numbers))
+
+
+def paper_section(sweep: Sweep, table: Table, paper: PaperValues) -> list[str]:
+    """Markdown: the paper's rows beside their analogues here, and how the paper's ordering fares."""
+    numbers = _paper_tables(sweep, paper)
+    if not numbers:
+        return ["## Paper", "", "No table of the paper has an analogue in this sweep "
+                "(`sweeps/paper_values.yaml`).", ""]
+    lines = ["## Paper", "", f"Figures from `{paper.source or 'the paper'}` via `sweeps/paper_values.yaml`; "
+             "a job row shows the AP of the paper row it is the analogue of.", "",
+             "| paper table | paper row | paper AP | .tex line | analogue here | jobs | note |", "|" + "---|" * 7]
+    for row in paper.rows:
+        if row.table not in numbers or (row.sweep != sweep.name and not any(a.sweep == sweep.name
+                                                                              for a in row.analogues)):
+            continue
+        mine = [a for a in row.analogues if a.sweep == sweep.name]
+        jobs = [str(job.number) for job, ref in zip(sweep.jobs, table.paper_rows, strict=True) if ref == row]
+        cells = [f"{row.table} (`{row.label}`)", row.title(), f"{row.ap:.1f}", str(row.line),
+                 "; ".join(a.describe() for a in mine) or "none", ", ".join(jobs) or MISSING, row.note]
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
+    lines.append("")
+    trend = table.trend
+    if trend is None or not trend.pairs:
+        lines += ["Paper trend: fewer than two rows of one paper table have a finished analogue here, so there "
+                  "is no ordering to compare.", ""]
+        return lines
+    tolerance = ("differences under twice the spread "
+                 f"({trend.tolerance:.1f} AP) count as no difference" if trend.tolerance is not None else
+                 "no run-to-run spread measured (one seed per configuration), so every difference of 0.1 AP "
+                 "or more counts; small ones may be noise")
+    lines += ["Paper trend (is each pair of rows ordered here as in the paper: above, level or below?); "
+              f"{tolerance}:"]
+    for number in sorted({unit.row.table for unit in trend.units}):
+        members = [i for i, unit in enumerate(trend.units) if unit.row.table == number]
+        pairs = [p for p in trend.pairs if p[0] in members]
+        if not pairs:
+            continue
+        units = [trend.units[i] for i in members]
+        held = [p for p in pairs if p[2] == p[3]]
+        lines += [f"- Table {number}, paper: {_ordering([(u.label, u.row.ap) for u in units], None)}",
+                  f"- here: {_ordering([(u.label, u.ap) for u in units], trend.tolerance)}",
+                  f"- pairs ordered as in the paper: {len(held)} of {len(pairs)}"]
+        symbol = {1: ">", 0: "=", -1: "<"}
+        for a, b, in_paper, here in pairs:
+            if in_paper != here:
+                ua, ub = trend.units[a], trend.units[b]
+                lines.append(f"  - not: {ua.label} vs {ub.label}: paper {ua.row.ap:.1f} {symbol[in_paper]} "
+                             f"{ub.row.ap:.1f}, here {ua.ap:.1f} {symbol[here]} {ub.ap:.1f}")
+    return [*lines, ""]
+
+
+def markdown(sweep: Sweep, table: Table, plot_name: str | None, paper: PaperValues | None = None) -> str:
+    commits = sweep.commits if sweep.commits is not None else sorted(
+        {job.git_commit for job in sweep.jobs if job.git_commit})
     counts = {s: sum(job.status == s for job in sweep.jobs) for s in ("done", "failed", "missing")}
     stage = metric_stage(sweep.jobs)
+    spread = (f"{table.spread[0]:.1f} AP (standard deviation; {table.spread_source})" if table.spread is not None
+              else "not measured (no configuration was run with several seeds)")
     lines = [f"# Sweep `{sweep.name}`", "",
              f"- command: `{sweep.command}`",
              f"- git commit: {', '.join(commits) if commits else MISSING}",
              f"- folder: `{sweep.directory}`",
              f"- metrics: {stage} split, AP in percent (Chamfer thresholds 0.5 / 1.0 / 1.5 m); "
              f"paper AP from `sweeps/paper_values.yaml`",
-             f"- jobs: {counts['done']} done, {counts['failed']} failed, {counts['missing']} missing", ""]
+             f"- run-to-run spread: {spread}",
+             f"- jobs: {counts['done']} done, {counts['failed']} failed, {counts['missing']} missing",
+             *(f"- note: {note}" for note in sweep.notes), ""]
     if plot_name:
         lines += [f"![AP per job]({plot_name})", ""]
     lines += ["| " + " | ".join(table.header) + " |", "|" + "---|" * len(table.header)]
     lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in table.rows]
-    return "\n".join(lines) + "\n"
+    lines.append("")
+    if paper is not None:
+        lines += paper_section(sweep, table, paper)
+    return "\n".join(lines).rstrip("\n") + "\n"
 
 
 def latex(sweep: Sweep, table: Table) -> str:
@@ -269,22 +545,87 @@ def plot_ap(table: Table, path: Path, title: str) -> None:
     plt.close(figure)
 
 
+# ------------------------------------------------------------------------------- an earlier summary
+
+
+def _cells(line: str) -> list[str]:
+    inner = line.strip()[1:-1] if line.strip().endswith("|") else line.strip()[1:]
+    return [cell.strip().replace("\\|", "|") for cell in re.split(r"(?<!\\)\|", inner)]
+
+
+def _seconds(text: str) -> float | None:
+    if text == MISSING:
+        return None
+    hours, minutes, seconds = (int(part) for part in text.split(":"))
+    return float(3600 * hours + 60 * minutes + seconds)
+
+
+def load_summary(path: Path) -> Sweep:
+    """A sweep as an earlier summary of this tool records it (its header and job table), to re-render it
+    with today's paper columns. Metrics come back at the summary's precision (0.1 AP); nothing is rerun."""
+    path = Path(path)
+    lines = path.read_text().splitlines()
+    title = re.fullmatch(r"# Sweep `(.+)`", lines[0].strip()) if lines else None
+    if title is None:
+        raise ValueError(f"{path}: not a sweep summary of trailtr_pl.summarize (no '# Sweep `name`' title)")
+    fields: dict[str, str] = {}
+    notes: list[str] = []
+    for line in itertools.takewhile(str.strip, lines[2:]):
+        match = re.fullmatch(r"- ([a-z -]+): (.*)", line.strip())
+        if match and match[1] == "note":
+            notes.append(match[2])
+        elif match:
+            fields[match[1]] = match[2]
+    block = list(itertools.takewhile(lambda line: line.startswith("|"),
+                                     itertools.dropwhile(lambda line: not line.startswith("|"), lines)))
+    if len(block) < 2:
+        raise ValueError(f"{path}: no job table")
+    header, rows = _cells(block[0]), [_cells(line) for line in block[2:]]
+    keys = header[1:header.index("AP")]
+    stage = fields.get("metrics", "val").split()[0]
+    jobs = []
+    for row in rows:
+        cell = dict(zip(header, row, strict=True))
+        if keys == ["overrides"]:
+            overrides = parse_overrides([] if cell["overrides"] == "(defaults)" else cell["overrides"].split())
+        else:
+            overrides = {k: cell[k] for k in keys if cell[k] != MISSING}
+        metrics = {f"{stage}/{name}": float(cell[title]) / 100 for name, title in METRIC_COLUMNS
+                   if cell.get(title, MISSING) != MISSING}
+        status = cell.get("status", "done")
+        jobs.append(Job(int(cell["job"]), overrides, status, metrics=metrics if status == "done" else None,
+                        wall_seconds=_seconds(cell.get("wall time", MISSING))))
+    commits = fields.get("git commit", MISSING)
+    return Sweep(title[1], Path(fields.get("folder", str(path)).strip("`")), fields.get("command", "").strip("`"),
+                 jobs, notes, [] if commits == MISSING else [c.strip() for c in commits.split(",")])
+
+
 def write_summary(sweep_dir: Path, *, out: Path | None = None, write_latex: bool = False,
-                  paper_values: Path = DEFAULT_PAPER_VALUES) -> Path:
+                  paper_values: Path = DEFAULT_PAPER_VALUES, notes: Sequence[str] = (),
+                  spread: float | None = None) -> Path:
     """Write ``<name>.md`` and ``<name>.png`` (and ``<name>.tex``) for the sweep; returns the markdown path.
 
     Args:
-        sweep_dir: the multirun folder (holding ``multirun.yaml`` and job folders ``0/``, ``1/``, ...).
+        sweep_dir: the multirun folder (holding ``multirun.yaml`` and job folders ``0/``, ``1/``, ...), or
+            an earlier summary (``.md``) of this tool to re-render from the figures it records.
         out: markdown path; default ``sweeps/results/<sweep name>.md`` in the project.
         paper_values: YAML of the paper's figures (see ``sweeps/paper_values.yaml``); may be absent.
+        notes: lines added to the summary's header (a line already there is not repeated).
+        spread: run-to-run standard deviation of AP (percent) to judge the paper's trend with, instead of
+            the one measured from seed repeats in the sweep.
     """
-    sweep = load_sweep(Path(sweep_dir))
+    sweep_dir = Path(sweep_dir)
+    sweep = load_summary(sweep_dir) if sweep_dir.is_file() else load_sweep(sweep_dir)
+    extra = [note for note in notes if note not in sweep.notes]
+    if extra:
+        sweep = Sweep(sweep.name, sweep.directory, sweep.command, sweep.jobs, [*sweep.notes, *extra], sweep.commits)
     out = Path(out) if out is not None else DEFAULT_RESULTS_DIR / f"{sweep.name}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
-    table = summary_table(sweep, _read_yaml(Path(paper_values)) or {})
+    paper = load_paper_values(Path(paper_values))
+    table = summary_table(sweep, paper, spread)
     plot_path = out.with_suffix(".png")
     plot_ap(table, plot_path, f"{sweep.name}: AP per job")
-    out.write_text(markdown(sweep, table, plot_path.name))
+    out.write_text(markdown(sweep, table, plot_path.name, paper))
     if write_latex:
         out.with_suffix(".tex").write_text(latex(sweep, table))
     return out
@@ -292,12 +633,17 @@ def write_summary(sweep_dir: Path, *, out: Path | None = None, write_latex: bool
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.summarize", description=__doc__.splitlines()[0])
-    parser.add_argument("sweep_dir", type=Path, help="Hydra multirun folder (with multirun.yaml)")
+    parser.add_argument("sweep_dir", type=Path,
+                        help="Hydra multirun folder (with multirun.yaml), or an earlier summary .md to re-render")
     parser.add_argument("--out", type=Path, default=None, help="markdown file (default sweeps/results/<name>.md)")
     parser.add_argument("--latex", action="store_true", help="also write a LaTeX table beside it (.tex)")
     parser.add_argument("--paper-values", type=Path, default=DEFAULT_PAPER_VALUES)
+    parser.add_argument("--note", action="append", default=[], help="a line for the summary's header (repeatable)")
+    parser.add_argument("--spread", type=float, default=None,
+                        help="run-to-run std of AP in percent (default: from seed repeats in the sweep)")
     args = parser.parse_args(argv)
-    path = write_summary(args.sweep_dir, out=args.out, write_latex=args.latex, paper_values=args.paper_values)
+    path = write_summary(args.sweep_dir, out=args.out, write_latex=args.latex, paper_values=args.paper_values,
+                         notes=args.note, spread=args.spread)
     print(path.read_text())
     print(f"[summarize] written to {path}")
 
