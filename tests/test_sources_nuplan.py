@@ -55,6 +55,54 @@ def test_missing_table_corrupt_db_and_unknown_map(tmp_path):
         NuPlanSource(root=str(root)).build(tmp_path / "out")
 
 
+def test_a_broken_log_among_good_ones_is_skipped_and_listed(tmp_path, capsys):
+    """A good log, one lacking the track table, one corrupt, one of an unknown map: the good log converts,
+    each broken one is listed by its own .db path with its reason (stderr, prepare.json); strict: an error."""
+    import json
+
+    from fixtures_nuplan import write_db
+    from trailtr_pl.prepare import prepare_dataset
+
+    root = write_nuplan(tmp_path / "nuplan")
+    logs = tmp_path / "nuplan" / "nuplan-v1.1" / "splits" / "trainval"
+    no_track = write_db(logs / "2021.01.01.00.00.00_veh-1_00001_00002.db", log="2021.01.01.00.00.00_veh-1_00001_00002",
+                        drop="track")
+    corrupt = logs / "2021.01.02.00.00.00_veh-1_00001_00002.db"
+    corrupt.write_bytes(b"garbage" * 200)
+    atlantis = write_db(logs / "2021.01.03.00.00.00_veh-1_00001_00002.db", log="2021.01.03.00.00.00_veh-1_00001_00002",
+                        location="atlantis", map_version="atlantis-1")
+    spec = {"_target_": "trailtr_pl.sources.nuplan.NuPlanSource", "root": str(root), "lane_margin_m": 100.0}
+    log: list[str] = []
+    found = prepare_dataset(name="np", splits={"train": spec}, cache_dir=tmp_path / "cache", log=log.append)
+    (folder,) = found["train"]
+    assert set(read_dataset(folder).trails["recording"]) == {LOG}
+    assert read_dataset(folder).meta.description.startswith("nuPlan us-ma-boston: 1 logs")
+    skipped = json.loads((folder.parent / "prepare.json").read_text())["skipped"]
+    reasons = {s["recording"]: s["reason"] for s in skipped}
+    assert set(reasons) == {str(no_track), str(corrupt), str(atlantis)}
+    assert "'track' is missing" in reasons[str(no_track)] and reasons[str(no_track)].startswith(str(no_track))
+    assert "not a readable SQLite database" in reasons[str(corrupt)]
+    assert "atlantis" in reasons[str(atlantis)]
+    assert all(any(f"skipped {path}" in line for line in log) for path in reasons)
+    assert "[nuplan] 1 recordings converted, 3 skipped" in capsys.readouterr().err
+    with pytest.raises(RawDataError, match=r"2021\.01\.01\.00\.00\.00_veh-1_00001_00002\.db.*'track'.*strict=true"):
+        NuPlanSource(root=str(root), strict=True).build(tmp_path / "strict")
+
+
+def test_missing_map_skips_the_logs_of_its_location(tmp_path):
+    from fixtures_nuplan import write_db
+
+    root = write_nuplan(tmp_path / "nuplan")
+    other = write_db(root / "nuplan-v1.1" / "splits" / "mini" / "2021.01.01.00.00.00_veh-1_00001_00002.db",
+                     log="2021.01.01.00.00.00_veh-1_00001_00002", location="las_vegas",
+                     map_version="us-nv-las-vegas-strip")
+    [skip] = NuPlanSource(root=str(root), lane_margin_m=100.0).build(tmp_path / "out")
+    assert skip["recording"] == str(other) and "us-nv-las-vegas-strip" in skip["reason"]
+    assert [p.name for p in find_datasets(tmp_path / "out")] == ["us-ma-boston"]
+    with pytest.raises(RawDataError, match=r"us-nv-las-vegas-strip.*strict=true"):
+        NuPlanSource(root=str(root), strict=True).build(tmp_path / "strict")
+
+
 def test_missing_root_log_and_map(tmp_path):
     with pytest.raises(RawDataNotFoundError, match="map.gpkg"):
         NuPlanSource(root=str(tmp_path / "absent")).build(tmp_path / "out")

@@ -126,7 +126,7 @@ def test_annotation_with_missing_instance_is_named(tmp_path):
     boxes[2]["instance_token"] = "ghost"
     root = write_nuscenes(tmp_path / "n", table_edits={"sample_annotation": boxes})
     with pytest.raises(RawDataError, match=rf"sample_annotation.json \(record token {boxes[2]['token']}\).*ghost"):
-        NuScenesSource(root=str(root), version=VERSION).build(tmp_path / "out")
+        NuScenesSource(root=str(root), version=VERSION, strict=True).build(tmp_path / "out")
 
 
 def test_unknown_location_is_named(tmp_path):
@@ -134,7 +134,59 @@ def test_unknown_location_is_named(tmp_path):
     logs[1]["location"] = "atlantis"
     root = write_nuscenes(tmp_path / "n", table_edits={"log": logs})
     with pytest.raises(RawDataError, match=r"log.json \(record scene scene-0002\).*atlantis"):
-        NuScenesSource(root=str(root), version=VERSION).build(tmp_path / "out")
+        NuScenesSource(root=str(root), version=VERSION, strict=True).build(tmp_path / "out")
+
+
+def _recordings(out):
+    return {r for folder in find_datasets(out) for r in read_dataset(folder).trails["recording"]}
+
+
+def test_a_broken_scene_among_good_ones_is_skipped_and_listed(tmp_path, capsys):
+    """Two scenes in one chunk (one location), one with a box of an instance no table has: the good one
+    converts, the broken one is listed with the file at fault (stderr, prepare.json); strict: an error."""
+    import json
+
+    from trailtr_pl.prepare import prepare_dataset
+
+    logs, boxes = tables()["log"], tables()["sample_annotation"]
+    logs[1]["location"] = "boston-seaport"
+    boxes[2]["instance_token"] = "ghost"  # a box of scene-0001
+    root = write_nuscenes(tmp_path / "n", table_edits={"log": logs, "sample_annotation": boxes})
+    spec = {"_target_": "trailtr_pl.sources.nuscenes.NuScenesSource", "root": str(root), "version": VERSION,
+            "lane_margin_m": 1000.0}
+    log: list[str] = []
+    found = prepare_dataset(name="ns", splits={"train": spec}, cache_dir=tmp_path / "cache", log=log.append)
+    (folder,) = found["train"]
+    assert folder.name == "boston-seaport" and _recordings(folder) == {"scene-0002"}
+    [skip] = json.loads((folder.parent / "prepare.json").read_text())["skipped"]
+    assert skip["recording"] == f"scene-0001 ({root / VERSION})"
+    assert f"{root / VERSION / 'sample_annotation.json'} (record token {boxes[2]['token']})" in skip["reason"]
+    assert "ghost" in skip["reason"]
+    assert any("skipped scene-0001" in line for line in log)
+    assert "[nuscenes] 1 recordings converted, 1 skipped" in capsys.readouterr().err
+    # The same in two forked workers (one-scene chunks): the broken chunk is found in a worker, retried here.
+    parallel = NuScenesSource(root=str(root), version=VERSION, workers=2, scenes_per_chunk=1).build(tmp_path / "par")
+    assert parallel == [skip] and _recordings(tmp_path / "par") == {"scene-0002"}
+    with pytest.raises(RawDataError, match=r"sample_annotation\.json.*ghost.*strict=true"):
+        NuScenesSource(root=str(root), version=VERSION, strict=True).build(tmp_path / "strict")
+
+
+def test_unknown_location_or_missing_map_skips_only_its_scenes(tmp_path):
+    logs = tables()["log"]
+    logs[1]["location"] = "atlantis"
+    root = write_nuscenes(tmp_path / "a", table_edits={"log": logs})
+    [skip] = NuScenesSource(root=str(root), version=VERSION).build(tmp_path / "out_a")
+    assert skip["recording"].startswith("scene-0002 ") and "log.json (record scene scene-0002)" in skip["reason"]
+    assert _recordings(tmp_path / "out_a") == {"scene-0001"}
+    root = write_nuscenes(tmp_path / "b")
+    (root / "maps" / "expansion" / "singapore-onenorth.json").unlink()
+    [skip] = NuScenesSource(root=str(root), version=VERSION).build(tmp_path / "out_b")
+    assert skip["recording"].startswith("scene-0002 ")
+    assert str(root / "maps" / "expansion" / "singapore-onenorth.json") in skip["reason"]
+    assert [p.name for p in find_datasets(tmp_path / "out_b")] == ["boston-seaport"]
+    assert not any(p.name.startswith(".nuscenes-") for p in (tmp_path / "out_b").iterdir())  # scratch removed
+    with pytest.raises(RawDataError, match=r"singapore-onenorth\.json.*strict=true"):
+        NuScenesSource(root=str(root), version=VERSION, strict=True).build(tmp_path / "strict")
 
 
 def test_missing_or_corrupt_tables_and_maps(tmp_path):
@@ -148,7 +200,7 @@ def test_missing_or_corrupt_tables_and_maps(tmp_path):
     root = write_nuscenes(tmp_path / "m")
     (root / "maps" / "expansion" / "boston-seaport.json").unlink()
     with pytest.raises(RawDataError, match="boston-seaport.json.*missing"):
-        NuScenesSource(root=str(root), version=VERSION).build(tmp_path / "out")
+        NuScenesSource(root=str(root), version=VERSION, strict=True).build(tmp_path / "out")
 
 
 def test_missing_root_and_unknown_scene(tmp_path):

@@ -22,7 +22,7 @@ from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, requir
 from trailtr_pl.sources.name_lists import parse_names, shipped_names
 from trailtr_pl.sources.nuplan_db import read_log_info, read_nuplan_log
 from trailtr_pl.sources.nuplan_map import read_nuplan_lanes
-from trailtr_pl.sources.parallel import iter_recordings
+from trailtr_pl.sources.parallel import Skipped, attempt, iter_convert_recordings, report_skips
 from trailtr_pl.sources.streamed_location import StreamedLocation
 
 SOURCE_NAME = "trailtr_pl.sources.nuplan/1"
@@ -74,10 +74,16 @@ def nuplan_meta(location: str, gpkg: Path, origin: tuple[float, float], logs: in
 
 
 class NuPlanSource:
-    """nuPlan logs under ``root`` (all, a list of log names, or a text file of them)."""
+    """nuPlan logs under ``root`` (all, a list of log names, or a text file of them).
+
+    An unusable log (unreadable database, a missing table or column, an unknown map location, no map
+    for its location, trails failing validation) is skipped and listed by its ``.db`` path, the other
+    logs convert (``strict=True``: an error); see ``parallel.report_skips``. Listed logs absent from the
+    root are ``missing_logs``' business.
+    """
 
     def __init__(self, *, root: str, logs: list[str] | str | None = None, lane_margin_m: float = 30.0,
-                 workers: int = 1, missing_logs: str = "error") -> None:
+                 workers: int = 1, missing_logs: str = "error", strict: bool = False) -> None:
         if missing_logs not in ("error", "skip"):
             raise ValueError(f"missing_logs must be 'error' or 'skip', got {missing_logs!r}")
         self.root = Path(root)
@@ -85,6 +91,7 @@ class NuPlanSource:
         self.lane_margin_m = float(lane_margin_m)
         self.workers = int(workers)
         self.missing_logs = missing_logs
+        self.strict = bool(strict)
 
     def log_files(self) -> list[Path]:
         """The chosen logs' database files; listed logs absent from the root are an error (or skipped)."""
@@ -113,25 +120,48 @@ class NuPlanSource:
                                        path=root / f"{absent[0]}.db" if absent else root, layout=NUPLAN_LAYOUT)
         return [found[name] for name in names]
 
-    def build(self, out_dir: Path) -> None:
-        """Convert log by log: each log's trails go straight to its location's scratch file.
+    def build(self, out_dir: Path) -> list[dict[str, str]]:
+        """Convert log by log: each log's trails go straight to its location's scratch file; returns the
+        skipped logs.
 
         Logs are visited in trail-id order (ids are ``<log>:<track>``), so every location's file comes
         out sorted without a sort over the whole location; memory holds a few logs at a time.
         """
         out_dir = Path(out_dir)
         files = sorted(self.log_files(), key=lambda p: p.stem + ":")
-        locations = {path: log_location(path) for path in files}
-        gpkgs = {location: map_file(self.root, location) for location in sorted(set(locations.values()))}
+        skips: list[Skipped] = []
+        located = {path: attempt(lambda path=path: log_location(path), str(path)) for path in files}
+        skips += [outcome for outcome in located.values() if isinstance(outcome, Skipped)]
+        locations = {path: loc for path, loc in located.items() if not isinstance(loc, Skipped)}
+        gpkgs = {}
+        for location in sorted(set(locations.values())):
+            gpkg = attempt(lambda location=location: map_file(self.root, location), str(self.root / "maps" / location))
+            if isinstance(gpkg, Skipped):  # every log of the location is unusable without its map
+                skips += [Skipped(recording=str(path), reason=gpkg.reason) for path, loc in locations.items()
+                          if loc == location]
+            else:
+                gpkgs[location] = gpkg
+        usable = [path for path in files if locations.get(path) in gpkgs]
         out_dir.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix=".nuplan-", dir=out_dir) as scratch:
             streams = {location: StreamedLocation(Path(scratch) / f"{location}.parquet") for location in gpkgs}
-            trails = iter_recordings(read_nuplan_log, files, workers=self.workers, label="nuplan logs")
-            for path, log_trails in zip(files, trails, strict=True):
-                streams[locations[path]].append(log_trails, source=str(path))
+            converted = 0
+            for path, log_trails in iter_convert_recordings(read_nuplan_log, usable, skips, workers=self.workers,
+                                                            label="nuplan logs"):
+                appended = attempt(lambda p=path, t=log_trails: streams[locations[p]].append(t, source=str(p)),
+                                   str(path))
+                if isinstance(appended, Skipped):
+                    skips.append(appended)
+                else:
+                    converted += 1
+            report_skips(skips, label="nuplan", strict=self.strict, total=len(files), converted=converted)
             for location, stream in streams.items():
+                if not stream.recordings:
+                    stream.discard()
+                    continue
                 gpkg = gpkgs[location]
                 stream.finish(out_dir / location, margin_m=self.lane_margin_m,
                               meta=lambda origin, logs, loc=location, g=gpkg: nuplan_meta(loc, g, origin, logs),
                               lanes=lambda origin, g=gpkg: read_nuplan_lanes(g, origin=origin))
                 print(f"[nuplan] {location}: {len(stream.recordings)} logs -> {out_dir / location}", flush=True)
+        return [skip.as_dict() for skip in skips]

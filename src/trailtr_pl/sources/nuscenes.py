@@ -12,6 +12,7 @@ Coordinates are the map frame minus ``origin`` (the rounded mean trail position)
 from __future__ import annotations
 
 import tempfile
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,7 @@ from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError, requir
 from trailtr_pl.sources.name_lists import parse_names, shipped_names
 from trailtr_pl.sources.nuscenes_map import read_expansion_lanes
 from trailtr_pl.sources.nuscenes_tables import lookup, read_table
-from trailtr_pl.sources.parallel import iter_recordings
+from trailtr_pl.sources.parallel import Skipped, attempt, convert_or_skip, iter_recordings, report_skips
 from trailtr_pl.sources.rotations import quaternion_to_yaw
 from trailtr_pl.sources.streamed_location import StreamedLocation
 from trailtr_pl.sources.trail_table import concat_trails, trails_frame
@@ -44,6 +45,8 @@ SHIPPED_SCENE_LISTS = (*OFFICIAL_SCENE_LISTS, "geo_train", "geo_val", "geo_test"
 # Renault Zoe: 4.08 m x 1.73 m; the ego frame sits on the rear axle, about 1.3 m behind the box centre.
 EGO_WIDTH_M, EGO_LENGTH_M, EGO_AXLE_TO_CENTRE_M = 1.73, 4.08, 1.3
 EGO_CHANNEL = "LIDAR_TOP"
+TABLES = ("scene", "log", "sample", "sample_data", "ego_pose", "sample_annotation", "instance", "category",
+          "calibrated_sensor", "sensor")
 NUSCENES_LAYOUT = """  <root>/<version>/{scene,log,sample,sample_data,ego_pose,sample_annotation,instance,category,
                      calibrated_sensor,sensor}.json   (version e.g. v1.0-trainval or v1.0-mini)
   <root>/maps/expansion/<location>.json              (map expansion 1.3)"""
@@ -79,7 +82,14 @@ class _Tables:
         return self._read[table]
 
 
-def _chosen_scenes(tables: _Tables, names: list[str] | None, missing_scenes: str = "error") -> pd.DataFrame:
+def scene_recording(version_dir: Path, scene: str) -> str:
+    """How a skipped scene is listed: its name and its release folder (the reason names the file at fault)."""
+    return f"{scene} ({version_dir})"
+
+
+def _chosen_scenes(tables: _Tables, names: list[str] | None,
+                   missing_scenes: str = "error") -> tuple[pd.DataFrame, list[Skipped]]:
+    """The requested scenes with their map location, and those skipped for an unknown location."""
     version_dir = tables.dir
     scenes = tables("scene")
     if names is not None:
@@ -96,11 +106,12 @@ def _chosen_scenes(tables: _Tables, names: list[str] | None, missing_scenes: str
     scenes = scenes.assign(location=lookup(scenes["log_token"], logs, "location", records=scenes["token"],
                                            file=version_dir / "scene.json", what="log_token"))
     unknown = ~scenes["location"].isin(list(NUSCENES_LOCATIONS))
-    if unknown.any():
-        bad = scenes[unknown].iloc[0]
-        raise RawDataError(file=version_dir / "log.json", record=f"scene {bad['name']}",
-                           message=f"unknown map location {bad['location']!r}; known: {sorted(NUSCENES_LOCATIONS)}")
-    return scenes
+    skipped = [Skipped(recording=scene_recording(version_dir, bad["name"]),
+                       reason=str(RawDataError(file=version_dir / "log.json", record=f"scene {bad['name']}",
+                                               message=f"unknown map location {bad['location']!r}; "
+                                                       f"known: {sorted(NUSCENES_LOCATIONS)}")))
+               for _, bad in scenes[unknown].iterrows()]
+    return scenes[~unknown], skipped
 
 
 def _object_trails(tables: _Tables, samples: pd.DataFrame) -> pd.DataFrame:
@@ -161,8 +172,10 @@ class NuScenesRelease:
         if missing_scenes not in ("error", "skip"):
             raise ValueError(f"missing_scenes must be 'error' or 'skip', got {missing_scenes!r}")
         self.tables = _Tables(Path(version_dir))
+        for table in TABLES:  # a missing or broken table is the whole release's error, not a scene's
+            self.tables(table)
         self.keyframes_only = keyframes_only
-        self.scenes = _chosen_scenes(self.tables, scenes, missing_scenes)
+        self.scenes, self.skipped = _chosen_scenes(self.tables, scenes, missing_scenes)
         samples = self.tables("sample")
         samples = samples[samples["scene_token"].isin(self.scenes["token"])]
         by_token = self.scenes.set_index("token")
@@ -170,6 +183,11 @@ class NuScenesRelease:
         samples["start_us"] = samples.groupby("scene_token")["timestamp"].transform("min")
         samples["t"] = (samples["timestamp"] - samples["start_us"]) * 1e-6
         self.samples = samples.set_index("token")
+
+    def exclude(self, names: set[str]) -> None:
+        """Leave the named scenes out of the conversion."""
+        self.scenes = self.scenes[~self.scenes["name"].isin(names)]
+        self.samples = self.samples[~self.samples["scene"].isin(names)]
 
     def chunks(self, scenes_per_chunk: int) -> list[tuple[str, list[str]]]:
         """(location, scene names) chunks, location by location, each location's scenes in trail-id order
@@ -198,6 +216,24 @@ def _forked_chunk_trails(chunk: tuple[str, list[str]]) -> tuple[str, pd.DataFram
     return _FORKED_RELEASE.trails(chunk)
 
 
+def _chunk_label(chunk: tuple[str, list[str]]) -> str:
+    return f"{chunk[0]} scenes {', '.join(chunk[1])}"
+
+
+def _scene_by_scene(release: NuScenesRelease, stream: StreamedLocation, location: str,
+                    names: list[str]) -> list[Skipped]:
+    """Convert and append each scene on its own; returns those that fail, each with the file at fault."""
+    skips = []
+    for name in names:
+        def convert_and_append(name: str = name) -> None:
+            stream.append(release.trails((location, [name]))[1], source=f"{release.tables.dir} ({location}) {name}")
+
+        result = attempt(convert_and_append, scene_recording(release.tables.dir, name))
+        if isinstance(result, Skipped):
+            skips.append(result)
+    return skips
+
+
 def nuscenes_meta(location: str, origin: tuple[float, float], scenes: int) -> DatasetMeta:
     return DatasetMeta(
         name=f"nuscenes-{location}", frame="local", lefthand=NUSCENES_LOCATIONS[location], origin=origin,
@@ -217,12 +253,19 @@ class NuScenesSource:
     processes that share the parent's tables) and streamed into the location's dataset, so the trails
     never sit in memory whole. The release's JSON tables do: every scene needs them, and JSON cannot be
     read record by record.
+
+    An unusable scene (an unknown map location, no map expansion for its location, a record pointing at
+    a token no table has, trails failing validation) is skipped and listed with the file at fault, the
+    other scenes convert (``strict=True``: an error); see ``parallel.report_skips``. A missing or broken
+    table is the whole release's error. Requested scenes absent from the release are ``missing_scenes``'
+    business.
     """
 
     def __init__(self, *, root: str, version: str = "v1.0-trainval", scenes: list[str] | str | None = None,
                  keyframes_only: bool = False, lane_margin_m: float = 30.0, scenes_per_chunk: int = 20,
-                 workers: int = 1, missing_scenes: str = "error") -> None:
+                 workers: int = 1, missing_scenes: str = "error", strict: bool = False) -> None:
         self.root = Path(root)
+        self.strict = bool(strict)
         self.missing_scenes = missing_scenes
         self.version = version
         self.scenes = scenes
@@ -231,8 +274,13 @@ class NuScenesSource:
         self.scenes_per_chunk = int(scenes_per_chunk)
         self.workers = int(workers)
 
-    def build(self, out_dir: Path) -> None:
-        """Convert chunk by chunk of scenes, streaming each location into its dataset folder."""
+    def build(self, out_dir: Path) -> list[dict[str, str]]:
+        """Convert chunk by chunk of scenes, streaming each location into its dataset folder; returns the
+        skipped scenes.
+
+        A chunk that fails is converted again scene by scene (in this process), so one broken scene
+        costs only itself.
+        """
         root = require_dir(self.root, dataset="nuScenes", layout=NUSCENES_LAYOUT)
         version_dir = require_dir(root / self.version, dataset=f"nuScenes {self.version}", layout=NUSCENES_LAYOUT)
         out_dir = Path(out_dir)
@@ -240,30 +288,48 @@ class NuScenesSource:
         global _FORKED_RELEASE
         release = NuScenesRelease(version_dir, scenes=scene_list(self.scenes), keyframes_only=self.keyframes_only,
                                   missing_scenes=self.missing_scenes)
+        skips = list(release.skipped)
+        total = len(skips) + len(release.scenes)
+        for location in sorted(set(release.scenes["location"])):
+            map_path = root / "maps" / "expansion" / f"{location}.json"
+            if not map_path.is_file():
+                names = sorted(release.scenes.loc[release.scenes["location"] == location, "name"])
+                reason = str(RawDataError(file=map_path, message=f"map expansion 1.3 of location {location!r} is missing"))
+                skips += [Skipped(recording=scene_recording(version_dir, name), reason=reason) for name in names]
+                release.exclude(set(names))
         plan = release.chunks(self.scenes_per_chunk)
         if self.workers > 1:
             _FORKED_RELEASE = release
-            chunks = iter_recordings(_forked_chunk_trails, plan, workers=self.workers, label="nuscenes scene chunks",
+            convert = partial(convert_or_skip, _forked_chunk_trails, _chunk_label)
+            chunks = iter_recordings(convert, plan, workers=self.workers, label="nuscenes scene chunks",
                                      mp_context="fork")
         else:
-            chunks = iter_recordings(release.trails, plan, label="nuscenes scene chunks")
+            chunks = iter_recordings(partial(convert_or_skip, release.trails, _chunk_label), plan,
+                                     label="nuscenes scene chunks")
         with tempfile.TemporaryDirectory(prefix=".nuscenes-", dir=out_dir) as scratch:
             location, stream = None, None
-            for chunk_location, trails in chunks:
+            for (chunk_location, names), outcome in zip(plan, chunks, strict=True):
                 if chunk_location != location:
                     if stream is not None:
                         self._finish(stream, location, root, out_dir)
                     location = chunk_location
-                    map_path = root / "maps" / "expansion" / f"{location}.json"
-                    if not map_path.is_file():
-                        raise RawDataError(file=map_path, message=f"map expansion 1.3 of location {location!r} is missing")
                     stream = StreamedLocation(Path(scratch) / f"{location}.parquet")
-                stream.append(trails, source=f"{version_dir} ({location})")
+                where = f"{version_dir} ({location})"
+                failed = outcome if isinstance(outcome, Skipped) else attempt(
+                    partial(stream.append, outcome[1], source=where), where)
+                if isinstance(failed, Skipped):  # convert the chunk's scenes one by one
+                    skips += _scene_by_scene(release, stream, location, names)
+            report_skips(skips, label="nuscenes", strict=self.strict, total=total,
+                         converted=total - len(skips))
             if stream is not None:
                 self._finish(stream, location, root, out_dir)
         _FORKED_RELEASE = None
+        return [skip.as_dict() for skip in skips]
 
     def _finish(self, stream: StreamedLocation, location: str, root: Path, out_dir: Path) -> None:
+        if not stream.recordings:  # every scene of the location was skipped
+            stream.discard()
+            return
         map_path = root / "maps" / "expansion" / f"{location}.json"
         stream.finish(out_dir / location, margin_m=self.lane_margin_m,
                       meta=lambda origin, scenes: nuscenes_meta(location, origin, scenes),

@@ -78,20 +78,62 @@ class Skipped:
         return {"recording": self.recording, "reason": self.reason}
 
 
-def _convert_or_skip(convert: Callable[[Item], Result], source: Callable[[Item], object], item: Item) -> Result | Skipped:
+def attempt(action: Callable[[], Result], recording: str) -> Result | Skipped:
+    """``action()``, or the ``Skipped`` naming ``recording`` when its raw data proves unusable: a
+    ``RawDataError`` (it names the raw file at fault), or converted data failing validation."""
     from trailtr_pl.format import TrailFormatError
     from trailtr_pl.sources.errors import RawDataError
 
     try:
-        return convert(item)
+        return action()
     except RawDataError as error:
-        return Skipped(recording=str(source(item)), reason=str(error))
+        return Skipped(recording=recording, reason=str(error))
     except TrailFormatError as error:  # names the staging copy; say which raw recording it came from
-        return Skipped(recording=str(source(item)), reason=f"its converted trails or lanes are invalid: {error}")
+        return Skipped(recording=recording, reason=f"its converted trails or lanes are invalid: {error}")
+
+
+def convert_or_skip(convert: Callable[[Item], Result], source: Callable[[Item], object], item: Item) -> Result | Skipped:
+    """``convert(item)``, or the ``Skipped`` named ``source(item)`` (see ``attempt``); picklable with
+    ``functools.partial`` when ``convert`` and ``source`` are module-level functions."""
+    return attempt(lambda: convert(item), str(source(item)))
 
 
 def _first(item: object) -> object:
     return item[0] if isinstance(item, tuple) else item
+
+
+def iter_convert_recordings(convert: Callable[[Item], Result], items: Sequence[Item], skips: list[Skipped], *,
+                            workers: int = 1, label: str = "converting", source: Callable[[Item], object] = _first,
+                            mp_context: str | None = None) -> Iterator[tuple[Item, Result]]:
+    """``(item, convert(item))`` of the items that convert, streamed as ``iter_recordings`` does; each
+    item whose raw data is unusable is appended to ``skips`` instead (see ``convert_or_skip``). Call
+    ``report_skips`` at the end."""
+    outcomes = iter_recordings(partial(convert_or_skip, convert, source), items, workers=workers, label=label,
+                               mp_context=mp_context)
+    for item, outcome in zip(items, outcomes, strict=True):
+        if isinstance(outcome, Skipped):
+            skips.append(outcome)
+        else:
+            yield item, outcome
+
+
+def report_skips(skips: Sequence[Skipped], *, label: str, strict: bool, total: int, converted: int) -> None:
+    """The one skip policy of the converters, once every recording was tried: print every skip; with
+    ``strict`` any skip is an error (``RawDataError`` naming the first skipped recording and its reason),
+    and so is a build where every one of the ``total`` recordings was skipped."""
+    from trailtr_pl.sources.errors import RawDataError
+
+    for skip in skips:
+        print(f"[{label}] skipped {skip.recording}: {skip.reason}", file=sys.stderr, flush=True)
+    if skips and (strict or not converted):
+        why = "strict=true" if strict else "no recording could be converted"
+        first = skips[0]
+        reason = first.reason.removeprefix(f"{first.recording}: ")
+        raise RawDataError(file=first.recording, message=f"{reason} [{len(skips)} of {total} "
+                                                         f"recordings unusable; {why}]")
+    if skips:
+        print(f"[{label}] {converted} recordings converted, {len(skips)} skipped (listed in prepare.json; "
+              f"strict=true makes a skip an error)", file=sys.stderr, flush=True)
 
 
 def convert_recordings(convert: Callable[[Item], Result], items: Sequence[Item], *, workers: int = 1,
@@ -103,22 +145,11 @@ def convert_recordings(convert: Callable[[Item], Result], items: Sequence[Item],
     A recording whose raw data is unusable (``RawDataError``, or converted data failing validation) is
     skipped with its reason, named by ``source(item)`` (its raw file or folder; default: the item's first
     element); ``skipped`` adds recordings found unusable before conversion. Every skip is printed. With
-    ``strict`` any skip is an error, and so is a build where every recording was skipped.
+    ``strict`` any skip is an error, and so is a build where every recording was skipped
+    (``report_skips``). Streaming converters use ``iter_convert_recordings`` and ``report_skips``.
     """
-    from trailtr_pl.sources.errors import RawDataError
-
-    outcomes = map_recordings(partial(_convert_or_skip, convert, source), items, workers=workers, label=label)
-    results = [o for o in outcomes if not isinstance(o, Skipped)]
-    skips = [*skipped, *(o for o in outcomes if isinstance(o, Skipped))]
-    for skip in skips:
-        print(f"[{label}] skipped {skip.recording}: {skip.reason}", file=sys.stderr, flush=True)
-    if skips and (strict or not results):
-        why = "strict=true" if strict else "no recording could be converted"
-        first = skips[0]
-        reason = first.reason.removeprefix(f"{first.recording}: ")
-        raise RawDataError(file=first.recording, message=f"{reason} [{len(skips)} of {len(items) + len(skipped)} "
-                                                         f"recordings unusable; {why}]")
-    if skips:
-        print(f"[{label}] {len(results)} recordings converted, {len(skips)} skipped (listed in prepare.json; "
-              f"strict=true makes a skip an error)", file=sys.stderr, flush=True)
+    skips = list(skipped)
+    results = [result for _, result in iter_convert_recordings(convert, items, skips, workers=workers, label=label,
+                                                               source=source)]
+    report_skips(skips, label=label, strict=strict, total=len(items) + len(skipped), converted=len(results))
     return results, skips

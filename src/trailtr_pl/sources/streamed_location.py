@@ -16,7 +16,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from trailtr_pl.format import DatasetMeta, Lane, TrailsWriter, iter_trails, write_dataset_chunks
+from trailtr_pl.format import (
+    DatasetMeta,
+    Lane,
+    TrailFormatError,
+    TrailsWriter,
+    iter_trails,
+    write_dataset_chunks,
+)
 from trailtr_pl.sources.lane_crop import lanes_near_points
 
 
@@ -57,6 +64,14 @@ class StreamedLocation:
     @property
     def origin(self) -> tuple[float, float]:
         return tuple(float(v) for v in np.round(self._sum / max(self._count, 1)))  # type: ignore[return-value]
+
+    def discard(self) -> None:
+        """Close and delete the scratch file without writing a dataset (every recording was skipped)."""
+        try:
+            self._writer.close()
+        except TrailFormatError:  # an empty table, as expected here
+            pass
+        self.scratch.unlink(missing_ok=True)
 
     def finish(self, out: str | Path, *, meta: Callable[[tuple[float, float], int], DatasetMeta],
                lanes: Callable[[tuple[float, float]], list[Lane]], margin_m: float) -> Path:
