@@ -163,3 +163,15 @@ def test_an_earlier_summary_re_renders_with_the_same_figures(tmp_path: Path) -> 
     assert rows_of(text) == rows_of(first.read_text())
     assert "- note: not rerun" in text and text.replace("- note: not rerun\n", "") == first.read_text()
     assert write_summary(again, out=tmp_path / "c" / "table3_sigma.md", notes=["not rerun"]).read_text() == text
+
+
+def test_a_given_spread_makes_small_differences_level(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sweep = fixture_sweep(tmp_path, {"0": [7.0], "1": [7.0], "2": [8.1], "4": [7.2], "8": [6.5]})
+    main([str(sweep), "--out", str(tmp_path / "s.md"), "--spread", "0.5", "--note", "old recipe"])
+    printed = capsys.readouterr().out
+    assert "run-to-run spread: 0.5 AP (standard deviation; given (--spread))" in printed
+    assert "- note: old recipe" in printed
+    # Twice the spread is 1.0: sigma 4 (7.2) is level with sigma 0 (7.0) here, below it in the paper.
+    assert "not: sigma=0 vs sigma=4: paper 44.1 > 41.5, here 7.0 = 7.2" in printed
+    # sigma 2 (8.1) is level with sigma 4 (7.2) too, and 1.1 above sigma 0 and 1: 3 of 4 pairs hold.
+    assert {r["sigma"]: r["paper trend holds here?"] for r in rows_of(printed)}["2"] == "partly (3/4)"
