@@ -7,5 +7,6 @@ defaults:
   - override /dataset: sim_organic
 
 trainer:
-  max_epochs: 8              # 1,600 steps of 4 tiles: about 11 minutes on a quiet 2-core CPU
-  check_val_every_n_epoch: 4
+  max_epochs: 8              # 1,600 steps of 4 tiles: about 15 minutes on a quiet 2-core CPU
+  check_val_every_n_epoch: 8 # validate once, at the end: a mid-run pass costs half a minute of the budget
+                             # (`python -m trailtr_pl.bench learning` draws the learning curve)
