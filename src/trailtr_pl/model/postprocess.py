@@ -65,7 +65,7 @@ def point_normals(lines_m: Tensor) -> Tensor:
 
 def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, *, search_m: float,
                   step_m: float = 0.1, min_density: float = 1e-3) -> tuple[Tensor, Tensor]:
-    """Move every point along its line's normal onto the nearest-best peak of the trail density.
+    """Move every point along its line's normal onto the highest direction-matched trail density in a window.
 
     Args:
         grid: (B, C, H, W), direction channels first. points: (B, Q, m, 2) normalised (u, v).
