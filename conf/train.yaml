@@ -23,7 +23,23 @@ seed: 0
 bins: 6
 speed_channel: true
 sigma: 2.0
-model_in_channels: ${in_channels:${bins},${speed_channel}}
+
+# The one owner of the tile grid (trailtr_pl.grid.GridSpec), built once per run: data, model, loss,
+# metric and maps all take it. Set its values through the keys above and data.tile_width_m,
+# data.tile_height_m, data.resolution_m, data.num_points, data.normalise, ... (conf/data/default.yaml).
+grid:
+  _target_: trailtr_pl.grid.GridSpec
+  tile_width_m: ${data.tile_width_m}
+  tile_height_m: ${data.tile_height_m}
+  resolution_m: ${data.resolution_m}
+  bins: ${bins}
+  speed_channel: ${speed_channel}
+  sigma: ${data.sigma}               # the top-level sigma, or the model's own grid_sigma (rule_based)
+  normalise: ${data.normalise}
+  min_speed_mps: ${data.min_speed_mps}
+  min_footprint_m: ${data.min_footprint_m}
+  speed_scale_mps: ${data.speed_scale_mps}
+  num_points: ${data.num_points}     # GT points per line and the network's m: one value, so they cannot disagree
 
 # Resume: a checkpoint path, or `last` for the last checkpoint of this run folder.
 ckpt_path: null

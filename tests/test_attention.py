@@ -45,7 +45,7 @@ def test_sample_peaks_at_hot_pixel_centre():
 
 def test_module_reads_the_reference_location():
     d = 4
-    attn = MultiScaleDeformableAttention(d_model=d, num_heads=1, num_levels=1, num_points=1)
+    attn = MultiScaleDeformableAttention(d_model=d, num_heads=1, num_levels=1, num_sampling_points=1)
     with torch.no_grad():  # identity projections, zero offsets: output = value at the reference point
         for proj in (attn.value_proj, attn.output_proj):
             proj.weight.copy_(torch.eye(d))
@@ -58,7 +58,7 @@ def test_module_reads_the_reference_location():
 
 def test_offsets_are_in_pixels_of_each_level():
     # A one-pixel offset along +u moves the sample one column on both a fine and a coarse level.
-    attn = MultiScaleDeformableAttention(d_model=4, num_heads=1, num_levels=2, num_points=1)
+    attn = MultiScaleDeformableAttention(d_model=4, num_heads=1, num_levels=2, num_sampling_points=1)
     with torch.no_grad():
         for proj in (attn.value_proj, attn.output_proj):
             proj.weight.copy_(torch.eye(4))
@@ -79,7 +79,7 @@ def test_offsets_are_in_pixels_of_each_level():
 
 @pytest.mark.parametrize("batch", [1, 3])
 def test_shapes(batch):
-    attn = MultiScaleDeformableAttention(d_model=32, num_heads=4, num_levels=2, num_points=3)
+    attn = MultiScaleDeformableAttention(d_model=32, num_heads=4, num_levels=2, num_sampling_points=3)
     features = [torch.randn(batch, 32, 4, 8), torch.randn(batch, 32, 2, 4)]
     out = attn(torch.randn(batch, 10, 32), torch.rand(batch, 10, 2), features)
     assert out.shape == (batch, 10, 32)
@@ -87,7 +87,7 @@ def test_shapes(batch):
 
 def identity_attention(d: int, levels: int) -> MultiScaleDeformableAttention:
     """One head, one point per level, zero offsets, identity projections: output = mean of the level samples."""
-    attn = MultiScaleDeformableAttention(d_model=d, num_heads=1, num_levels=levels, num_points=1)
+    attn = MultiScaleDeformableAttention(d_model=d, num_heads=1, num_levels=levels, num_sampling_points=1)
     with torch.no_grad():
         for proj in (attn.value_proj, attn.output_proj):
             proj.weight.copy_(torch.eye(d))

@@ -5,6 +5,7 @@ import math
 import pytest
 import torch
 
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.model.criterion import SetCriterion
 
 M = 6
@@ -70,7 +71,7 @@ def test_direction_loss_uses_metres():
     t = torch.linspace(0.0, 0.4, M)[:, None]
     gt = torch.cat([0.1 + t * 0.5, 0.1 + t], dim=-1)[None]
     pred = torch.cat([0.1 + t, 0.1 + t], dim=-1)[None, None]  # du : dv = 1 : 1 -> atan(30/60) in metres
-    criterion = SetCriterion(weight_dir=1.0, tile_size=(60.0, 30.0))
+    criterion = SetCriterion(weight_dir=1.0, grid=GridSpec(tile_width_m=60.0, tile_height_m=30.0))
     losses = criterion(outputs_from(pred), [{"points": gt}])
     angle = math.pi / 4 - math.atan2(30.0, 60.0)
     assert losses["loss_dir"].item() == pytest.approx((M - 1) * (1 - math.cos(angle)), rel=1e-4)
@@ -98,7 +99,7 @@ def test_quality_targets_rank_close_matches_above_far_ones():
     pred = gt.clone()[None]
     pred[0, 1] += torch.tensor([0.0, 1.5 / 30.0])  # 1.5 m sideways on a 30 m high tile
     logits = torch.zeros(1, 2, 1, requires_grad=True)
-    criterion = SetCriterion(quality_scale_m=1.0, tile_size=(60.0, 30.0), weight_pts=0.0, weight_dir=0.0)
+    criterion = SetCriterion(quality_scale_m=1.0, grid=GridSpec(tile_width_m=60.0, tile_height_m=30.0), weight_pts=0.0, weight_dir=0.0)
     optimiser = torch.optim.SGD([logits], lr=2.0)
     for _ in range(300):
         optimiser.zero_grad()

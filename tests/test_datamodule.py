@@ -6,11 +6,12 @@ import pytest
 import torch
 
 from trailtr_pl.data.datamodule import EpochSampler, TrailDataModule
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.synthetic import road_grid_dataset
 
 format_module = pytest.importorskip("trailtr_pl.format", reason="trailtr_pl.format is not in yet")
 
-SMALL = dict(tile_width_m=30.0, tile_height_m=15.0, resolution_m=0.5, bins=4, sigma=1.0)
+SMALL = dict(grid=GridSpec(tile_width_m=30.0, tile_height_m=15.0, resolution_m=0.5, bins=4, sigma=1.0))
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +87,7 @@ def test_weights_and_prepare_hook(town_root):
     assert len(calls) == 2
     assert {m["dataset"] for b in dm.train_dataloader() for m in b["meta"]} == {"town0"}
     with pytest.raises(ValueError):
-        TrailDataModule(train_dirs=[town_root], train_weights=[1.0, 2.0])
+        TrailDataModule(train_dirs=[town_root], train_weights=[1.0, 2.0], **SMALL)
     weighted = TrailDataModule(train_dirs=[town_root / "town0", town_root / "town1"], train_weights=[0.0, 1.0],
                                tiles_per_epoch=6, **SMALL)
     weighted.setup("fit")

@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from dataclasses import asdict, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,19 +10,20 @@ import torch
 from trailtr_pl.data.dataset import (
     GridTileDataset,
     RandomTileDataset,
-    RasterSettings,
     TargetSettings,
-    TileSize,
     prepare_trails,
     render_sample,
 )
 from trailtr_pl.data.raster import rasterise
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.format import TrailDataset
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.synthetic import road_grid_dataset
 
-SMALL = TileSize(width_m=30.0, height_m=15.0, resolution_m=0.5)
-RAW = RasterSettings(bins=4, sigma=0.0)
+SMALL = dict(width_m=30.0, height_m=15.0, resolution_m=0.5)  # the tiles of SMALL_GRID
+# 6 bins + speed, 1 cell of smoothing on SMALL tiles (the raster settings these tests were written with).
+SMALL_GRID = GridSpec(tile_width_m=30.0, tile_height_m=15.0, resolution_m=0.5, bins=6, speed_channel=True, sigma=1.0)
+RAW = SMALL_GRID.replace(bins=4, sigma=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +44,7 @@ def assert_samples_equal(a: dict, b: dict) -> None:
 
 
 def test_grid_sample_layout(towns):
-    ds = GridTileDataset(towns, tile_size=SMALL, raster=RasterSettings(bins=6))
+    ds = GridTileDataset(towns, grid=SMALL_GRID)
     sample = ds[0]
     assert sample["grid"].shape == (7, 30, 60) and sample["grid"].dtype == torch.float32
     assert sample["mask"].shape == (30, 60) and sample["mask"].dtype == torch.bool
@@ -57,8 +58,8 @@ def test_grid_sample_layout(towns):
 
 
 def test_grid_dataset_concatenates_the_datasets(towns):
-    both = GridTileDataset(towns, tile_size=SMALL)
-    singles = [GridTileDataset([t], tile_size=SMALL) for t in towns]
+    both = GridTileDataset(towns, grid=SMALL_GRID)
+    singles = [GridTileDataset([t], grid=SMALL_GRID) for t in towns]
     assert len(both) == sum(len(s) for s in singles)
     assert both.tiles[len(singles[0])][1] == singles[1].tiles[0][1]
     assert {both[i]["meta"]["dataset"] for i in range(len(both))} == {"town0", "town1"}
@@ -66,18 +67,18 @@ def test_grid_dataset_concatenates_the_datasets(towns):
 
 def test_index_finds_every_segment_that_touches_the_tile(towns):
     source = towns[0]
-    ds = RandomTileDataset([source], tiles_per_epoch=20, tile_size=SMALL, raster=RAW, keep_fraction=(1.0, 1.0))
+    ds = RandomTileDataset([source], tiles_per_epoch=20, grid=RAW, keep_fraction=(1.0, 1.0))
     for i in range(20):
         sample = ds[i]
         pose = sample["tile_pose"].tolist()
-        tile = Tile(*pose, **asdict(SMALL))
+        tile = Tile(*pose, **SMALL)
         full = rasterise(source.segments, tile, bins=4, sigma=0.0)
         assert torch.equal(sample["grid"], torch.from_numpy(full))
 
 
 def test_random_samples_depend_only_on_seed_epoch_and_index(towns):
-    ds = RandomTileDataset(towns, tiles_per_epoch=8, tile_size=SMALL, seed=3)
-    again = RandomTileDataset(towns, tiles_per_epoch=8, tile_size=SMALL, seed=3)
+    ds = RandomTileDataset(towns, tiles_per_epoch=8, grid=SMALL_GRID, seed=3)
+    again = RandomTileDataset(towns, tiles_per_epoch=8, grid=SMALL_GRID, seed=3)
     assert_samples_equal(ds[5], again[5])
     later = [ds[i] for i in (8, 13)]  # epoch 1 via the index
     ds.set_epoch(1)
@@ -91,34 +92,34 @@ def test_random_samples_depend_only_on_seed_epoch_and_index(towns):
 
 def test_kept_trails_are_a_subset(towns):
     source = towns[0]
-    ds = RandomTileDataset([source], tiles_per_epoch=10, tile_size=SMALL, raster=RAW, keep_fraction=(0.3, 0.3))
+    ds = RandomTileDataset([source], tiles_per_epoch=10, grid=RAW, keep_fraction=(0.3, 0.3))
     reduced = []
     for i in range(10):
         sample = ds[i]
-        tile = Tile(*sample["tile_pose"].tolist(), **asdict(SMALL))
-        full = render_sample(source, tile, raster=RAW, targets=ds.targets)["grid"]
+        tile = Tile(*sample["tile_pose"].tolist(), **SMALL)
+        full = render_sample(source, tile, grid=RAW, targets=ds.targets)["grid"]
         counts, full_counts = sample["grid"][:4], full[:4]  # the speed channel is a mean, not monotone
         assert torch.all(counts <= full_counts)
         reduced.append(bool(counts.sum() < full_counts.sum()))
         # The kept trails change the grid, never the ground truth.
-        assert torch.equal(sample["gt_points"], render_sample(source, tile, raster=RAW, targets=ds.targets)["gt_points"])
+        assert torch.equal(sample["gt_points"], render_sample(source, tile, grid=RAW, targets=ds.targets)["gt_points"])
     assert sum(reduced) >= 5
 
 
 def test_weights_choose_the_dataset(towns):
-    only_first = RandomTileDataset(towns, tiles_per_epoch=12, tile_size=SMALL, weights=[1.0, 0.0])
+    only_first = RandomTileDataset(towns, tiles_per_epoch=12, grid=SMALL_GRID, weights=[1.0, 0.0])
     assert {only_first[i]["meta"]["dataset"] for i in range(12)} == {"town0"}
-    both = RandomTileDataset(towns, tiles_per_epoch=30, tile_size=SMALL, weights=[1.0, 1.0])
+    both = RandomTileDataset(towns, tiles_per_epoch=30, grid=SMALL_GRID, weights=[1.0, 1.0])
     assert {both[i]["meta"]["dataset"] for i in range(30)} == {"town0", "town1"}
     with pytest.raises(ValueError):
-        RandomTileDataset(towns, tiles_per_epoch=1, weights=[1.0])
+        RandomTileDataset(towns, grid=SMALL_GRID, tiles_per_epoch=1, weights=[1.0])
     with pytest.raises(ValueError):
-        RandomTileDataset(towns, tiles_per_epoch=1, keep_fraction=(0.0, 1.0))
+        RandomTileDataset(towns, grid=SMALL_GRID, tiles_per_epoch=1, keep_fraction=(0.0, 1.0))
 
 
 def test_without_lanes_samples_have_no_ground_truth(towns):
     bare = replace(towns[0], graph=None)
-    sample = GridTileDataset([bare], tile_size=SMALL)[0]
+    sample = GridTileDataset([bare], grid=SMALL_GRID)[0]
     assert sample["gt_points"].shape == (0, 20, 2) and not sample["gt_truncated"]
 
 
@@ -140,7 +141,7 @@ def reference_mask_support(line: np.ndarray, mask: np.ndarray, tile: Tile, step:
 def test_mask_support_matches_a_fine_walk():
     from trailtr_pl.data.dataset import mask_support
 
-    tile = Tile(0.0, 0.0, 0.0, **asdict(SMALL))
+    tile = Tile(0.0, 0.0, 0.0, **SMALL)
     rng = np.random.default_rng(0)
     mask = rng.random((30, 60)) < 0.5
     lines = rng.uniform([-16, -8], [16, 8], size=(5, 4, 2))  # partly outside the tile
@@ -152,8 +153,8 @@ def test_mask_support_matches_a_fine_walk():
 def test_kept_support_drops_targets_without_evidence(towns):
     source = towns[0]
     targets = TargetSettings(min_kept_support_fraction=0.5)
-    plain = RandomTileDataset([source], tiles_per_epoch=40, tile_size=SMALL, raster=RAW, keep_fraction=(0.1, 0.1))
-    checked = RandomTileDataset([source], tiles_per_epoch=40, tile_size=SMALL, raster=RAW, keep_fraction=(0.1, 0.1),
+    plain = RandomTileDataset([source], tiles_per_epoch=40, grid=RAW, keep_fraction=(0.1, 0.1))
+    checked = RandomTileDataset([source], tiles_per_epoch=40, grid=RAW, keep_fraction=(0.1, 0.1),
                                 targets=targets)
     from trailtr_pl.data.dataset import mask_support
 
@@ -161,7 +162,7 @@ def test_kept_support_drops_targets_without_evidence(towns):
     for i in range(40):
         a, b = plain[i], checked[i]
         assert torch.equal(a["grid"], b["grid"])
-        tile = Tile(*b["tile_pose"].tolist(), **asdict(SMALL))
+        tile = Tile(*b["tile_pose"].tolist(), **SMALL)
         if len(b["gt_points"]):
             assert (mask_support(b["gt_points"].numpy(), b["mask"].numpy(), tile) >= 0.5).all()
         dropped += len(a["gt_points"]) - len(b["gt_points"])
@@ -169,11 +170,11 @@ def test_kept_support_drops_targets_without_evidence(towns):
 
 
 def test_speed_scale_divides_only_the_speed_channel(towns):
-    sample = RandomTileDataset([towns[0]], tiles_per_epoch=1, tile_size=SMALL, raster=RAW)[0]
-    tile = Tile(*sample["tile_pose"].tolist(), **asdict(SMALL))
+    sample = RandomTileDataset([towns[0]], tiles_per_epoch=1, grid=RAW)[0]
+    tile = Tile(*sample["tile_pose"].tolist(), **SMALL)
     with_speed = replace(RAW, speed_channel=True)
-    plain = render_sample(towns[0], tile, raster=with_speed, targets=TargetSettings())["grid"]
-    scaled = render_sample(towns[0], tile, raster=replace(with_speed, speed_scale_mps=10.0),
+    plain = render_sample(towns[0], tile, grid=with_speed, targets=TargetSettings())["grid"]
+    scaled = render_sample(towns[0], tile, grid=replace(with_speed, speed_scale_mps=10.0),
                            targets=TargetSettings())["grid"]
     assert torch.equal(plain[:4], scaled[:4])
     assert torch.allclose(plain[4] / 10.0, scaled[4])

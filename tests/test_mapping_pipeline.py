@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from trailtr_pl.data.dataset import SegmentIndex
 from trailtr_pl.data.raster import segments_from_trails
+from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.format import Lane, make_trails, read_lanes
 from trailtr_pl.geometry import clip_polylines_to_rect, polyline_length, resample_polylines
 from trailtr_pl.mapping.map_metric import map_metrics

@@ -7,6 +7,7 @@ import torch
 import torch.nn.functional as F
 import torchvision
 
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.criterion import SetCriterion
 from trailtr_pl.model.decoder import Decoder
@@ -18,7 +19,7 @@ H, W, M = 32, 64, 20
 
 def tiny(**kwargs) -> TrailTR:
     args = dict(
-        in_channels=3,
+        grid=GridSpec(bins=3, speed_channel=False, num_points=M),
         backbone="resnet18",
         d_model=32,
         num_heads=4,
@@ -26,7 +27,6 @@ def tiny(**kwargs) -> TrailTR:
         dim_feedforward=64,
         num_queries=5,
         num_queries_one2many=7,
-        num_points=M,
     )
     return TrailTR(**(args | kwargs))
 
@@ -54,7 +54,7 @@ def test_backbone_drops_unused_stages_and_loads_local_weights(tmp_path):
 
 @pytest.mark.parametrize("batch", [1, 3])
 def test_decoder_shapes(batch):
-    decoder = Decoder(num_layers=2, d_model=32, num_heads=4, dim_feedforward=64, num_levels=2, num_points=2)
+    decoder = Decoder(num_layers=2, d_model=32, num_heads=4, dim_feedforward=64, num_levels=2, num_sampling_points=2)
     x, pos = torch.randn(batch, 6, 4, 32), torch.randn(batch, 6, 4, 32)
     features = [torch.randn(batch, 32, 4, 8), torch.randn(batch, 32, 2, 4)]
     hidden, points = decoder(x, pos, torch.rand(batch, 6, 4, 2), features)
@@ -180,17 +180,17 @@ def test_overfits_one_batch():
     assert torch.cat([e.flatten() for e in errors]).mean() < 0.03  # started at ~0.2
 
     # The criterion: the overfitted batch scores AP@1.5 > 0.9 (default 60 x 30 m tile).
-    from trailtr_pl.lit_module import predictions_in_metres
     from trailtr_pl.metrics import CenterlineAP
+    from trailtr_pl.model.postprocess import predictions_in_metres
 
     metric = CenterlineAP(directed=True)
     scale = torch.tensor([60.0, 30.0])
-    metric.update(predictions_in_metres(out, (60.0, 30.0)), [{"lines": g * scale - scale / 2} for g in gts])
+    metric.update(predictions_in_metres(out, GridSpec()), [{"lines": g * scale - scale / 2} for g in gts])
     assert metric.compute()["AP@1.5"] > 0.9
 
 
 def test_dense_head_and_nms_outputs():
-    model = tiny(dense_head=True, direction_bins=8, nms_distance_m=1.0, tile_size_m=(60.0, 30.0),
+    model = tiny(dense_head=True, direction_bins=8, nms_distance_m=1.0,
                  out_levels=(2, 3, 4, 5))
     out = model(torch.randn(2, 3, H, W))
     assert out["dense_logits"].shape == (2, 9, H // 4, W // 4)
@@ -242,5 +242,5 @@ def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switch
     assert paper.model.net.ridge_rescore is False
     assert paper.model.criterion.quality_scale_m is None and paper.model.criterion.one2many_max_fill is None
     assert list(paper.model.net.out_levels) == [3, 4, 5] and paper.model.net.num_sampling_points == 4
-    assert paper.model.net.num_points == paper.data.num_points == 20
+    assert paper.model.net.grid.num_points == paper.data.num_points == 20
     assert quick.model.net.dense_head is True and quick.model.criterion.quality_scale_m == 1.0

@@ -11,8 +11,9 @@ import yaml
 from trailtr_pl.data.raster import rasterise, segments_from_trails
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.geometry import clip_polylines_to_rect, resample_polylines
-from trailtr_pl.lit_module import predictions_in_metres
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics.functional import chamfer_distance, mean_tangent_cosine
+from trailtr_pl.model.postprocess import predictions_in_metres
 from trailtr_pl.model.rule_based import RuleBasedExtractor, link_lines
 from trailtr_pl.model.skeleton_trace import skeleton_paths
 from trailtr_pl.model.trailtr import TrailTR
@@ -41,14 +42,15 @@ def grid_of(polylines: list[np.ndarray], tile: Tile, *, speed_channel: bool = Tr
     return torch.from_numpy(grid)[None]
 
 
-def extractor(**kwargs) -> RuleBasedExtractor:
-    return RuleBasedExtractor(**({"bins": BINS, "speed_channel": True, "num_points": M, "density_threshold": 0.5,
-                                  "min_length_m": 3.0, "max_lines": 10} | kwargs))
+def extractor(speed_channel: bool = True, **kwargs) -> RuleBasedExtractor:
+    grid = GridSpec(bins=BINS, speed_channel=speed_channel, num_points=M)
+    return RuleBasedExtractor(**({"grid": grid, "density_threshold": 0.5, "min_length_m": 3.0, "max_lines": 10}
+                                 | kwargs))
 
 
 def predicted_lines(net: RuleBasedExtractor, grid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Lines (N, m, 2) in tile metres and scores (N,) of the only tile, via the LightningModule's path."""
-    pred = predictions_in_metres(net(grid), (net.tile.width_m, net.tile.height_m))[0]
+    pred = predictions_in_metres(net(grid), net.grid)[0]
     return pred["lines"].double(), pred["scores"].double()
 
 
@@ -121,15 +123,15 @@ def test_empty_grid_gives_no_valid_lines() -> None:
     net = extractor()
     out = net(torch.zeros(2, BINS + 1, *net.tile.shape))
     assert not out["valid"].any()
-    assert all(len(p["lines"]) == 0 for p in predictions_in_metres(out, (60.0, 30.0)))
+    assert all(len(p["lines"]) == 0 for p in predictions_in_metres(out, GridSpec()))
 
 
 def test_output_matches_learned_model_contract() -> None:
     net = extractor(max_lines=5)
     grid = grid_of(list(two_way_road(0.0)), Tile(0.0, 0.0)).repeat(2, 1, 1, 1)
     out = net(grid)
-    learned = TrailTR(in_channels=BINS + 1, backbone="resnet18", d_model=32, num_heads=4, num_layers=1,
-                      dim_feedforward=64, num_queries=5, num_queries_one2many=0, num_points=M).eval()
+    learned = TrailTR(grid=GridSpec(bins=BINS, num_points=M), backbone="resnet18", d_model=32, num_heads=4,
+                      num_layers=1, dim_feedforward=64, num_queries=5, num_queries_one2many=0).eval()
     with torch.no_grad():
         reference = learned(grid)
 
@@ -209,8 +211,8 @@ def test_config_instantiates() -> None:
 
     spec = yaml.safe_load((CONF / "model" / "rule_based.yaml").read_text())
     assert spec["criterion"] is None
-    values = {"${bins}": BINS, "${speed_channel}": True, "${data.tile_width_m}": 60.0,
-              "${data.tile_height_m}": 30.0, "${data.resolution_m}": 0.3, "${data.num_points}": M}
+    values = {"${grid}": {"_target_": "trailtr_pl.grid.GridSpec", "bins": BINS, "speed_channel": True,
+                          "tile_width_m": 60.0, "tile_height_m": 30.0, "resolution_m": 0.3, "num_points": M}}
     net_spec = {k: values.get(v, v) if isinstance(v, str) else v for k, v in spec["net"].items()}
     net = instantiate(net_spec)
     assert isinstance(net, RuleBasedExtractor) and net.settings.num_points == M

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from trailtr_pl.data.dataset import RasterSettings, prepare_trails
+from trailtr_pl.data.dataset import prepare_trails
 from trailtr_pl.format import (
     DatasetMeta,
     TrailFormatError,
@@ -20,6 +20,7 @@ from trailtr_pl.format import (
     read_trails,
     write_dataset,
 )
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.mapping.inference import BlockedTilePredictor, TilePredictor
 from trailtr_pl.mapping.pipeline import MapSettings, build_map, plan_hashes
 from trailtr_pl.mapping.tiling import MapTiling
@@ -98,11 +99,11 @@ def test_bucketed_segments_are_the_whole_tables_segments(blocked) -> None:
 
 def test_streamed_map_is_byte_identical_to_the_in_memory_map(blocked, tmp_path: Path) -> None:
     _, tiling, blocks, prepared = blocked
-    raster = RasterSettings(bins=6, speed_channel=True, sigma=2.0)
-    net = RuleBasedExtractor(bins=6, speed_channel=True)
-    settings = MapSettings(tiling=tiling)
-    whole = TilePredictor(net=net, segments=prepared.segments, index=prepared.index, raster=raster)
-    streamed = BlockedTilePredictor(net=net, blocks=blocks, tiling=tiling, raster=raster)
+    grid = GridSpec(bins=6, speed_channel=True, sigma=2.0)
+    net = RuleBasedExtractor(grid=grid)
+    settings = MapSettings(grid=grid, tiling=tiling)
+    whole = TilePredictor(net=net, segments=prepared.segments, index=prepared.index, grid=grid)
+    streamed = BlockedTilePredictor(net=net, blocks=blocks, tiling=tiling, grid=grid)
     a = build_map(hashes=plan_hashes(prepared.segments, prepared.index, tiling), predictor=whole,
                   settings=settings, out_dir=tmp_path / "a", model_id="rb", progress=False)
     b = build_map(hashes=blocks.tile_hashes(tiling), predictor=streamed, settings=settings,

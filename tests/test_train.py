@@ -14,6 +14,7 @@ from omegaconf import OmegaConf
 from fixtures_nuplan import LOG as LOG_NAME
 from hydra_overrides import SMALL_TILE
 from trailtr_pl.config import CONF_DIR
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.train import train
 
 
@@ -28,7 +29,7 @@ def folder_run(tiny_town: Path, *extra: str) -> list[str]:
 
 def test_bins_and_sigma_are_plain_keys(compose_cfg):
     cfg = compose_cfg(["bins=12", "sigma=4", "speed_channel=false"])
-    assert cfg.model.net.in_channels == 12
+    assert GridSpec.from_mapping(cfg.model.net.grid).channels == 12
     assert cfg.data.bins == 12 and cfg.data.sigma == 4
 
 
@@ -152,7 +153,7 @@ def test_nuplan_preset_trains_on_a_release_in_the_real_schema(tmp_path, compose_
                        "dataset.splits.val.lane_margin_m=100", "++trainer.fast_dev_run=true", "logger=none",
                        *SMALL_TILE])
     metrics = train(cfg)
-    assert cfg.model.net.in_channels == 7 and 0.0 <= metrics["val/AP"] <= 1.0
+    assert GridSpec.from_mapping(cfg.model.net.grid).channels == 7 and 0.0 <= metrics["val/AP"] <= 1.0
     cache = Path(cfg.paths.cache_dir)
     [train_dir] = cache.glob("nuplan-train-*/us-ma-boston")
     [val_dir] = cache.glob("nuplan-val-*/us-ma-boston")

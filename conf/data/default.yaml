@@ -7,7 +7,9 @@ val_dirs: []
 test_dirs: []
 train_weights: null          # one per train_dirs entry; null: every dataset equally likely
 
-# Tile geometry (paper: 60 m x 30 m at 0.3 m -> 200 x 100 cells).
+# Tile geometry (paper: 60 m x 30 m at 0.3 m -> 200 x 100 cells). These keys, the trail grid below and
+# num_points are gathered into the top-level `grid` node (a trailtr_pl.grid.GridSpec), which the data
+# module receives as `grid`; `trailtr_pl.config.build_datamodule` leaves them out of its other arguments.
 tile_width_m: 60.0
 tile_height_m: 30.0
 resolution_m: 0.3

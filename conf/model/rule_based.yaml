@@ -8,12 +8,7 @@
 grid_sigma: 0.25
 net:
   _target_: trailtr_pl.model.rule_based.RuleBasedExtractor
-  bins: ${bins}
-  speed_channel: ${speed_channel}
-  tile_width_m: ${data.tile_width_m}
-  tile_height_m: ${data.tile_height_m}
-  resolution_m: ${data.resolution_m}
-  num_points: ${data.num_points}
+  grid: ${grid}                 # channel layout, tile geometry and points per line
   density_threshold: 0.5        # lane pixel: (neighbour-merged) density above this, in grid units (counts)
   min_length_m: 8.0             # shorter lines are dropped
   max_lines: 70                 # Q, as the learned model's queries

@@ -3,7 +3,7 @@
 # with hydra.utils.instantiate (the matcher is instantiated recursively inside the criterion).
 net:
   _target_: trailtr_pl.model.trailtr.TrailTR
-  in_channels: ${model_in_channels}   # direction bins + speed channel, defined in train.yaml
+  grid: ${grid}                       # input channels and points per line m from the one GridSpec
   backbone: resnet50
   backbone_weights: null              # optional local ResNet state dict; nothing is downloaded
   out_levels: [3, 4, 5]               # C3..C5: strides 8, 16, 32 -> 13x25, 7x13, 4x7 on a 100x200 grid
@@ -15,7 +15,6 @@ net:
   num_sampling_points: 4              # per head and level
   num_queries: 70                     # one-to-one, used at inference
   num_queries_one2many: 300           # training only
-  num_points: ${data.num_points}     # points per centerline, m: the GT's, so the two cannot disagree
   score_head: true
   # Beyond the paper (off here, so `trailtr` is the paper's model; `trailtr_quick` turns them on):
   dense_head: false                   # auxiliary centerline + direction map on the stride-4 stage
@@ -24,16 +23,10 @@ net:
   support_scale: null                 # rescore by direction-matched trail support at inference; null: off
   ridge_search_m: null                # snap points to the trail-density ridge within +- metres; null: off
   ridge_rescore: false                # with ridge snapping: score x fraction of the points that found a ridge
-  direction_channels: ${bins}
-  tile_size_m:
-    - ${data.tile_width_m}
-    - ${data.tile_height_m}
 
 criterion:
   _target_: trailtr_pl.model.criterion.SetCriterion
-  tile_size:                          # (width_m, height_m), for edge directions in metres
-    - ${data.tile_width_m}
-    - ${data.tile_height_m}
+  grid: ${grid}                       # the tile size measures edge directions in metres
   weight_cls: 2.0
   weight_pts: 5.0
   weight_dir: 0.005

@@ -6,8 +6,5 @@ backbone_lr_mult: 0.1
 warmup_steps: 500
 warmup_start_factor: 0.3333
 min_lr_ratio: 1.0e-3
-tile_size_m:
-  - ${data.tile_width_m}
-  - ${data.tile_height_m}
-resolution_m: ${data.resolution_m}
+grid: ${grid}                # tile size (metres of the predictions) and the metric's mask resolution
 num_preview_tiles: 4

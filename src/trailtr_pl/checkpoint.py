@@ -1,8 +1,14 @@
 """Rebuild a trained network from a checkpoint alone.
 
 ``train`` stores the resolved run config in every checkpoint (key ``trailtr_config``), so ``evaluate``
-and ``predict`` need nothing but the ``.ckpt`` file to know the architecture, the grid settings (bins,
-speed channel, sigma) and the tile geometry the network was trained with.
+and ``predict`` need nothing but the ``.ckpt`` file to know the architecture and the ``GridSpec`` (tile
+geometry, trail grid, points per line) the network was trained with. The config's ``grid`` node holds
+the GridSpec; checkpoints written before it existed carry the same values as ``data`` keys (bins, sigma,
+resolution_m, tile_width_m, ...) and the network's own ``in_channels`` / ``num_points`` /
+``tile_size_m``, which ``checkpoint_grid`` and ``load_net`` read instead.
+
+``load_model`` is the one way the entry points (``evaluate``, ``predict``, the benchmarks) get a network:
+from a checkpoint, or built from the config (the rule-based baseline, or random weights for timing).
 
 Checkpoints are read with ``torch.load(weights_only=True)``: tensors, numbers, strings and plain
 containers only (all a ``train`` checkpoint holds), so a crafted file cannot run code while it loads.
@@ -10,18 +16,24 @@ containers only (all a ``train`` checkpoint holds), so a crafted file cannot run
 
 from __future__ import annotations
 
+import hashlib
+import json
 import pickle
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import torch
-from hydra.utils import instantiate
 from torch import nn
 
+from trailtr_pl.errors import CheckpointError, ConfigError
+from trailtr_pl.grid import GRID_FIELDS, GridSpec
 
-class CheckpointError(ValueError):
-    """A checkpoint that cannot be turned back into a network."""
+__all__ = ["CheckpointError", "checkpoint_grid", "inference_overrides", "load_checkpoint", "load_model", "load_net",
+           "load_trained"]
+
+# Network arguments of checkpoints written before the GridSpec: the grid now gives them.
+_LEGACY_NET_KEYS = ("in_channels", "num_points", "direction_channels", "tile_size_m")
 
 
 def load_checkpoint(ckpt_path: str | Path) -> dict[str, Any]:
@@ -71,12 +83,37 @@ def inference_overrides(cfg: Any) -> dict[str, Any]:
     return dict(OmegaConf.to_container(inference, resolve=True)) if inference else {}
 
 
+def checkpoint_grid(config: Mapping[str, Any]) -> GridSpec:
+    """The GridSpec of a checkpoint's run config: its ``grid`` node, or (older checkpoints) its ``data`` keys."""
+    node = config.get("grid")
+    values = node if isinstance(node, Mapping) else config.get("data", {})
+    return GridSpec.from_mapping({k: values[k] for k in GRID_FIELDS if k in values})
+
+
+def _legacy_net_arguments(net_cfg: dict[str, Any], grid: GridSpec, path: str | Path) -> dict[str, Any]:
+    """Drop the grid values an older checkpoint's network config carries itself, after checking that
+    they agree with its grid (they were interpolated from the same keys)."""
+    expected = {"in_channels": grid.channels, "num_points": grid.num_points, "direction_channels": grid.bins,
+                "tile_size_m": list(grid.tile_size_m)}
+    for key in _LEGACY_NET_KEYS:
+        if key in net_cfg:
+            value = net_cfg.pop(key)
+            given = [float(v) for v in value] if key == "tile_size_m" else value
+            if given is not None and given != expected[key]:
+                raise CheckpointError(f"checkpoint {path}: model.net.{key}={value} disagrees with its grid "
+                                      f"({expected[key]})")
+    return net_cfg
+
+
 def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) -> tuple[nn.Module, dict[str, Any]]:
-    """The trained network in eval mode, and the run config it was trained with.
+    """The trained network in eval mode, and the run config it was trained with (``checkpoint_grid`` of it
+    is the network's GridSpec, also for checkpoints written before the GridSpec existed).
 
     ``inference`` overrides post-processing arguments (keys of ``INFERENCE_OPTIONS``; null switches one off);
     the returned config records the values the network now runs with.
     """
+    from trailtr_pl.config import instantiate_with_grid
+
     config, checkpoint = load_checkpoint_config(ckpt_path)
     for key, value in (inference or {}).items():
         if key not in INFERENCE_OPTIONS:
@@ -86,7 +123,9 @@ def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) 
             raise CheckpointError(f"inference.{key}: the checkpoint's network "
                                   f"{config['model']['net'].get('_target_')} has no post-processing options")
         config["model"]["net"][key] = value
-    net: nn.Module = instantiate(config["model"]["net"])
+    grid = checkpoint_grid(config)
+    net_cfg = _legacy_net_arguments(dict(config["model"]["net"]), grid, ckpt_path)
+    net: nn.Module = instantiate_with_grid(net_cfg, grid)
     prefix = "net."
     state = {k[len(prefix):]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
     missing, unexpected = net.load_state_dict(state, strict=False)
@@ -94,3 +133,44 @@ def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) 
         raise CheckpointError(f"checkpoint {ckpt_path} does not fit its own config: missing {missing[:5]}, "
                               f"unexpected {unexpected[:5]}")
     return net.eval(), config
+
+
+def load_trained(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) -> tuple[nn.Module, GridSpec, str]:
+    """(trained network in eval mode, its GridSpec, model id) of a checkpoint; the id names the file and the
+    ``inference`` overrides (other post-processing draws other lines: map tiles made without them are stale)."""
+    net, run_config = load_net(ckpt_path, inference)
+    stat = Path(ckpt_path).stat()
+    model_id = f"ckpt:{Path(ckpt_path).resolve()}:{stat.st_size}:{stat.st_mtime_ns}"
+    if inference:
+        model_id += ":" + json.dumps(dict(inference), sort_keys=True)
+    return net, checkpoint_grid(run_config), model_id
+
+
+def load_model(cfg: Any, *, app: str, require_ckpt: bool = False) -> tuple[nn.Module, GridSpec, str]:
+    """(network in eval mode, the GridSpec it expects, model id) for an entry point's config.
+
+    With ``ckpt``: the trained network, its grid from the checkpoint (whatever the current config says)
+    and an id of the file and of the ``inference`` overrides (other post-processing draws other lines).
+    Without: ``cfg.model.net`` on the config's grid. A model with a criterion is a learned one; without a
+    checkpoint it has random weights, which ``require_ckpt`` refuses (``evaluate``) and which is otherwise
+    only worth a warning (``predict`` for timing). The id names the network config; the map fingerprint
+    adds the GridSpec itself.
+    """
+    from omegaconf import OmegaConf
+
+    from trailtr_pl.config import grid_from_config, grid_sigma_note, instantiate_with_grid
+
+    if cfg.get("ckpt"):
+        return load_trained(cfg.ckpt, inference_overrides(cfg))
+    if cfg.model.get("criterion") is not None:
+        if require_ckpt:
+            raise ConfigError(f"ckpt: missing; {app} needs ckpt=PATH for a learned model (only model=rule_based "
+                              f"runs without one)")
+        print(f"[{app}] no ckpt given: the network has RANDOM weights (useful for timing only)")
+    if note := grid_sigma_note(cfg):
+        print(f"[{app}] {note}")
+    grid = grid_from_config(cfg)
+    net_cfg = {k: v for k, v in OmegaConf.to_container(cfg.model.net, resolve=True).items() if k != "grid"}
+    net = instantiate_with_grid(net_cfg, grid).eval()
+    digest = hashlib.sha1(json.dumps(net_cfg, sort_keys=True).encode()).hexdigest()[:12]
+    return net, grid, f"config:{net_cfg['_target_']}:{digest}"

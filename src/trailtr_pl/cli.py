@@ -15,8 +15,7 @@ from trailtr_pl.config import CONF_DIR
 
 
 def user_errors() -> tuple[type[BaseException], ...]:
-    from trailtr_pl.checkpoint import CheckpointError
-    from trailtr_pl.errors import ConfigError, DatasetConfigError, OutputTargetError
+    from trailtr_pl.errors import CheckpointError, ConfigError, DatasetConfigError, OutputTargetError
     from trailtr_pl.format import TrailFormatError
     from trailtr_pl.sim.sumo_run import SumoError
     from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError

@@ -42,6 +42,44 @@ def grid_sigma_note(cfg: Any) -> str | None:
             f"model.grid_sigma=null follows it)")
 
 
+# The user-facing key of each GridSpec field, for error messages.
+GRID_KEYS = {"bins": "bins", "speed_channel": "speed_channel", "sigma": "sigma"}
+
+
+def grid_from_config(cfg: Any) -> Any:
+    """The run's ``GridSpec``, built once from the ``grid`` node (older configs without one: from ``data``)."""
+    from trailtr_pl.grid import GRID_FIELDS, GridSpec
+
+    node = cfg.get("grid") if "grid" in cfg else None
+    values = node if node is not None else cfg.data
+    keys = {f: GRID_KEYS.get(f, f"data.{f}") for f in GRID_FIELDS}
+    return GridSpec.from_mapping({k: values[k] for k in GRID_FIELDS if k in values}, keys=keys)
+
+
+def instantiate_with_grid(node: Any, grid: Any, **kwargs: Any) -> Any:
+    """``hydra.utils.instantiate(node)`` with ``grid=`` the one GridSpec of the run (not a copy Hydra
+    would build from the node's ``grid`` entry); GridSpec fields in ``node`` itself (the data node's
+    user-facing keys) are left out, as the GridSpec carries them."""
+    from hydra.utils import instantiate
+
+    from trailtr_pl.grid import GRID_FIELDS
+
+    plain = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else dict(node)
+    plain = {k: v for k, v in plain.items() if k != "grid" and k not in GRID_FIELDS}
+    return instantiate(plain, _partial_=True, _convert_="all")(grid=grid, **kwargs)
+
+
+def build_datamodule(cfg: Any, grid: Any, **kwargs: Any) -> Any:
+    """The ``TrailDataModule`` of ``cfg.data`` on ``grid`` (``kwargs``: e.g. ``prepare_fn``)."""
+    return instantiate_with_grid(cfg.data, grid, **kwargs)
+
+
+def run_config(cfg: Any, resolve: bool = True) -> dict[str, Any]:
+    """The run's config as plain containers, without Hydra's own node (present when composed in tests)."""
+    return {key: OmegaConf.to_container(cfg[key], resolve=resolve) if OmegaConf.is_config(cfg[key]) else cfg[key]
+            for key in cfg if key != "hydra"}
+
+
 def run_name(overrides: str, max_length: int = 96) -> str:
     """A folder-safe run name from Hydra's ``override_dirname``; long ones keep a prefix and a hash."""
     import hashlib

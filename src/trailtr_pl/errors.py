@@ -20,6 +20,10 @@ class OutputTargetError(ValueError):
     """An output location that must not be written: it holds unrelated data, or an input of the run."""
 
 
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be turned back into a network."""
+
+
 class RunInterrupted(Exception):
     """A run stopped early by a signal (SIGTERM, SIGINT); the command exits with 128 + the signal number."""
 

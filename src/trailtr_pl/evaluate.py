@@ -18,50 +18,36 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import DictConfig, OmegaConf
 from torch import nn
 from tqdm import tqdm
 
-from trailtr_pl.checkpoint import inference_overrides
-from trailtr_pl.config import grid_sigma_note
-from trailtr_pl.errors import ConfigError, DatasetConfigError
-from trailtr_pl.lit_module import predictions_in_metres
+from trailtr_pl.checkpoint import inference_overrides, load_model
+from trailtr_pl.config import build_datamodule
+from trailtr_pl.errors import DatasetConfigError
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
+from trailtr_pl.model.postprocess import predictions_in_metres
 from trailtr_pl.prepare import prepare_from_config
 from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
-# Settings that define the network's input; a checkpoint's values win over the current config's.
-GRID_KEYS = ("bins", "speed_channel", "sigma", "normalise", "min_speed_mps", "min_footprint_m", "speed_scale_mps",
-             "tile_width_m", "tile_height_m", "resolution_m", "num_points")
+
+def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, GridSpec]:
+    """(network in eval mode, the GridSpec it expects) from ``ckpt``, or the configured rule-based model."""
+    net, grid, _ = load_model(cfg, app="evaluate", require_ckpt=True)
+    return net, grid
 
 
-def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, dict[str, Any]]:
-    """(network in eval mode, grid settings it expects) from ``ckpt``, or the configured rule-based model."""
-    if cfg.get("ckpt"):
-        from trailtr_pl.checkpoint import load_net
-
-        net, run_config = load_net(cfg.ckpt, inference_overrides(cfg))
-        return net, {k: run_config["data"][k] for k in GRID_KEYS if k in run_config["data"]}
-    if cfg.model.get("criterion") is not None:
-        raise ConfigError("ckpt: missing; evaluate needs ckpt=PATH for a learned model (only model=rule_based runs "
-                          "without one)")
-    if note := grid_sigma_note(cfg):
-        print(f"[evaluate] {note}")
-    net = instantiate(cfg.model.net).eval()
-    return net, {k: cfg.data[k] for k in GRID_KEYS if k in cfg.data}
+def centerline_metric(grid: GridSpec) -> CenterlineAP:
+    """The metric ``evaluate`` reports: plain, directed, masked and oracle-ranked AP (mask cells of the
+    grid's resolution)."""
+    return CenterlineAP(directed=True, use_mask=True, mask_resolution=grid.resolution_m, oracle=True)
 
 
-def centerline_metric(resolution_m: float) -> CenterlineAP:
-    """The metric ``evaluate`` reports: plain, directed, masked and oracle-ranked AP (mask cells of
-    ``resolution_m``)."""
-    return CenterlineAP(directed=True, use_mask=True, mask_resolution=float(resolution_m), oracle=True)
-
-
-def batch_predictions(net: nn.Module, batch: dict[str, Any], tile_size: tuple[float, float],
+def batch_predictions(net: nn.Module, batch: dict[str, Any], grid: GridSpec,
                       device: torch.device) -> tuple[list[dict[str, torch.Tensor]], list[dict[str, torch.Tensor]]]:
     """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them."""
-    preds = predictions_in_metres(net(batch["grid"].to(device)), tile_size)
+    preds = predictions_in_metres(net(batch["grid"].to(device)), grid)
     targets = [{"lines": lines.to(device), "mask": mask.to(device)}
                for lines, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
     return preds, targets
@@ -83,29 +69,25 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
     integer(cfg, "max_tiles", minimum=1, allow_none=True)
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    net, grid_settings = load_evaluated_net(cfg)
+    net, grid = load_evaluated_net(cfg)  # the checkpoint's grid wins over the current config's
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     net.to(device)
 
-    data_cfg = cfg.data.copy()
-    with open_dict(data_cfg):
-        data_cfg.update(grid_settings)
-        data_cfg.persistent_workers = False
     split = cfg.split
-    datamodule = instantiate(data_cfg, prepare_fn=partial(prepare_from_config, cfg, only=[split]))
+    datamodule = build_datamodule(cfg, grid, persistent_workers=False,
+                                  prepare_fn=partial(prepare_from_config, cfg, only=[split]))
     datamodule.prepare_data()
     datamodule.setup("validate" if split == "val" else "test")
     loader = datamodule.val_dataloader() if split == "val" else datamodule.test_dataloader()
     if not loader:
         raise DatasetConfigError(f"dataset {cfg.dataset.name!r} has no {split!r} split")
 
-    tile_size = (float(data_cfg.tile_width_m), float(data_cfg.tile_height_m))
-    metric = centerline_metric(float(data_cfg.resolution_m)).to(device)
+    metric = centerline_metric(grid).to(device)
     ranked: list[tuple[float, dict[str, Any]]] = []
     seen = tiles_with_gt = 0
     with torch.no_grad():
         for batch in tqdm(loader, desc=f"evaluate {cfg.dataset.name}/{split}", unit="batch"):
-            preds, targets = batch_predictions(net, batch, tile_size, device)
+            preds, targets = batch_predictions(net, batch, grid, device)
             metric.update(preds, targets)
             if cfg.example_tiles:
                 for i, (pred, target) in enumerate(zip(preds, targets, strict=True)):
@@ -124,12 +106,12 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
 
     print(format_results(results, title=f"{cfg.dataset.name}/{split}, {seen} tiles"))
     record = {"metrics": results, "ckpt": cfg.get("ckpt"), "model": cfg.model.net["_target_"] if not cfg.get("ckpt")
-              else "checkpoint", "dataset": cfg.dataset.name, "split": split, "grid": grid_settings,
+              else "checkpoint", "dataset": cfg.dataset.name, "split": split, "grid": grid.to_dict(),
               "inference": inference_overrides(cfg),
               "wall_seconds": round(wall, 1), "config": OmegaConf.to_container(cfg.dataset, resolve=True)}
     (output_dir / "metrics.json").write_text(json.dumps(record, indent=2, default=str))
     if ranked:
-        write_examples(ranked, int(cfg.example_tiles), output_dir / "tiles", tile_size)
+        write_examples(ranked, int(cfg.example_tiles), output_dir / "tiles", grid.tile_size_m)
     print(f"[evaluate] metrics written to {output_dir / 'metrics.json'}")
     return results
 

@@ -14,26 +14,9 @@ import lightning as L
 import torch
 from torch import Tensor, nn
 
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
-
-
-def predictions_in_metres(outputs: dict[str, Any], tile_size_m: tuple[float, float]) -> list[dict[str, Tensor]]:
-    """Model output dict -> one ``{"lines": (Q, m, 2) metres, "scores": (Q,)}`` per tile.
-
-    Without a score head every prediction scores 1: AP then ranks them in query order.
-    """
-    width, height = tile_size_m
-    points = outputs["pred_points"]  # (B, Q, m, 2) normalised
-    scale = points.new_tensor([width, height])
-    lines = points * scale - scale / 2
-    valid = outputs.get("valid")  # (B, Q) bool, from models that emit a varying number of lines
-    if "pred_logits" in outputs:
-        scores = outputs["pred_logits"].squeeze(-1).sigmoid()  # (B, Q)
-    else:
-        scores = points.new_ones(points.shape[:2])
-    if valid is None:
-        return [{"lines": lines[b], "scores": scores[b]} for b in range(points.shape[0])]
-    return [{"lines": lines[b][valid[b]], "scores": scores[b][valid[b]]} for b in range(points.shape[0])]
+from trailtr_pl.model.postprocess import predictions_in_metres
 
 
 class TrailTRModule(L.LightningModule):
@@ -46,22 +29,24 @@ class TrailTRModule(L.LightningModule):
         backbone_lr_mult: learning-rate factor of parameters under ``net.backbone`` (MapTRv2: 0.1).
         warmup_steps, warmup_start_factor: linear warmup from ``lr * warmup_start_factor``.
         min_lr_ratio: the cosine schedule ends at ``lr * min_lr_ratio``.
-        tile_size_m: (width, height) of a tile in metres, to turn normalised points into metres.
-        resolution_m: grid cell size, for the metric's trail mask.
+        grid: the tile grid: its tile size turns normalised points into metres, its resolution is the
+            cell of the metric's trail mask.
         num_preview_tiles: validation tiles drawn to TensorBoard every validation epoch.
     """
 
-    def __init__(self, *, net: nn.Module, criterion: nn.Module, lr: float = 6e-4, weight_decay: float = 0.01,
-                 backbone_lr_mult: float = 0.1, warmup_steps: int = 500, warmup_start_factor: float = 1 / 3,
-                 min_lr_ratio: float = 1e-3, tile_size_m: tuple[float, float] = (60.0, 30.0),
-                 resolution_m: float = 0.3, num_preview_tiles: int = 4) -> None:
+    def __init__(self, *, net: nn.Module, criterion: nn.Module, grid: GridSpec, lr: float = 6e-4,
+                 weight_decay: float = 0.01, backbone_lr_mult: float = 0.1, warmup_steps: int = 500,
+                 warmup_start_factor: float = 1 / 3, min_lr_ratio: float = 1e-3, num_preview_tiles: int = 4) -> None:
         super().__init__()
-        self.save_hyperparameters(ignore=["net", "criterion"])
+        # Hyperparameters stay plain data (checkpoints load with weights_only=True); the run config,
+        # stored beside them, holds the grid.
+        self.save_hyperparameters(ignore=["net", "criterion", "grid"])
         self.net = net
         self.criterion = criterion
-        self.tile_size_m = (float(tile_size_m[0]), float(tile_size_m[1]))
-        self.val_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=resolution_m, oracle=True)
-        self.test_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=resolution_m)
+        self.grid = grid
+        self.tile_size_m = grid.tile_size_m
+        self.val_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=grid.resolution_m, oracle=True)
+        self.test_ap = CenterlineAP(directed=True, use_mask=True, mask_resolution=grid.resolution_m)
         self._preview: dict[str, Any] | None = None
         # The resolved run config, set by ``train``; saved into checkpoints so that a checkpoint alone
         # rebuilds its network (see ``trailtr_pl.checkpoint``).
@@ -90,7 +75,7 @@ class TrailTRModule(L.LightningModule):
         outputs = self.net(batch["grid"])
         losses = self._step_losses(batch, {**outputs, **outputs.get("raw", {})})  # the decoder's own output
         self.log(f"{stage}/loss", losses["loss"], batch_size=batch["grid"].shape[0], sync_dist=True)
-        preds = predictions_in_metres(outputs, self.tile_size_m)
+        preds = predictions_in_metres(outputs, self.grid)
         targets = [{"lines": points.to(self.device), "mask": mask}
                    for points, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
         metric.update(preds, targets)
@@ -102,7 +87,7 @@ class TrailTRModule(L.LightningModule):
             n = self.hparams.num_preview_tiles
             self._preview = {"batch": {k: batch[k][:n] for k in ("grid", "gt_points")},
                              "preds": predictions_in_metres({k: v[:n] for k, v in outputs.items()
-                                                             if k in ("pred_points", "pred_logits", "valid")}, self.tile_size_m)}
+                                                             if k in ("pred_points", "pred_logits", "valid")}, self.grid)}
 
     def test_step(self, batch: dict[str, Any], batch_idx: int) -> None:
         self._evaluate(batch, self.test_ap, "test")

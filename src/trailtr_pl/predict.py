@@ -10,15 +10,15 @@ give one map folder each, ``out/<dataset name>``.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from trailtr_pl.atomic import scratch_directory
-from trailtr_pl.data.dataset import RasterSettings
 from trailtr_pl.errors import ConfigError, OutputTargetError
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.mapping.lane_graph import GraphSettings
 from trailtr_pl.mapping.pipeline import MapSettings, build_map, merge_regions
 from trailtr_pl.mapping.stitch import StitchSettings
@@ -26,47 +26,36 @@ from trailtr_pl.mapping.store import check_map_target, output_names
 from trailtr_pl.mapping.tiling import MapTiling
 
 
-def load_model(cfg: Any) -> tuple[Any, dict[str, Any], str]:
-    """(net in eval mode, data settings it expects, model id) from ``ckpt`` or from ``cfg.model.net``."""
-    from hydra.utils import instantiate
-    from omegaconf import OmegaConf
+@dataclass(frozen=True)
+class MapModel:
+    """What every map folder of a run is built with: the network on its device, its id and the settings
+    (which hold the network's GridSpec, so the map fingerprint changes with the grid)."""
 
-    if cfg.ckpt:
-        from trailtr_pl.checkpoint import inference_overrides, load_net
+    net: Any
+    model_id: str
+    settings: MapSettings
+    device: Any
+    progress: bool
 
-        inference = inference_overrides(cfg)
-        net, run_config = load_net(cfg.ckpt, inference)
-        stat = Path(cfg.ckpt).stat()
-        model_id = f"ckpt:{Path(cfg.ckpt).resolve()}:{stat.st_size}:{stat.st_mtime_ns}"
-        if inference:  # other post-processing draws other lines: tiles of a map made without it are stale
-            model_id += ":" + json.dumps(inference, sort_keys=True)
-        return net, dict(run_config["data"]), model_id
-    net_cfg = OmegaConf.to_container(cfg.model.net, resolve=True)
-    if "rule_based" not in str(net_cfg.get("_target_", "")):
-        print("[predict] no ckpt given: the network has RANDOM weights (useful for timing only)")
-    from trailtr_pl.config import grid_sigma_note
-
-    if note := grid_sigma_note(cfg):
-        print(f"[predict] {note}")
-    net = instantiate(net_cfg).eval()
-    digest = hashlib.sha1(json.dumps(net_cfg, sort_keys=True).encode()).hexdigest()[:12]
-    return net, OmegaConf.to_container(cfg.data, resolve=True), f"config:{net_cfg['_target_']}:{digest}"
+    @property
+    def grid(self) -> GridSpec:
+        return self.settings.grid
 
 
-def map_settings(cfg: Any, data: dict[str, Any]) -> MapSettings:
-    tiling = MapTiling(width_m=float(data["tile_width_m"]), height_m=float(data["tile_height_m"]),
-                       resolution_m=float(data["resolution_m"]), stride_fraction=float(cfg.stride_fraction),
-                       block_m=float(cfg.block_m))
-    return MapSettings(tiling=tiling, stitch=StitchSettings(score_threshold=float(cfg.score_threshold)),
-                       graph=GraphSettings(), num_points=int(data.get("num_points", 20)),
-                       batch_size=int(cfg.batch_size))
+def map_settings(cfg: Any, grid: GridSpec) -> MapSettings:
+    """The map pipeline's settings: the network's grid and the ``predict`` config's tiling and stitching."""
+    tiling = MapTiling.of_grid(grid, stride_fraction=float(cfg.stride_fraction), block_m=float(cfg.block_m))
+    return MapSettings(grid=grid, tiling=tiling, stitch=StitchSettings(score_threshold=float(cfg.score_threshold)),
+                       graph=GraphSettings(), batch_size=int(cfg.batch_size))
 
 
-def raster_settings(data: dict[str, Any]) -> RasterSettings:
-    return RasterSettings(bins=int(data["bins"]), speed_channel=bool(data["speed_channel"]),
-                          sigma=float(data["sigma"]), min_speed_mps=float(data.get("min_speed_mps", 1.0)),
-                          normalise=data.get("normalise", "none"), min_footprint_m=data.get("min_footprint_m"),
-                          speed_scale_mps=float(data.get("speed_scale_mps", 1.0)))
+def map_model(cfg: Any, *, device: Any, progress: bool) -> MapModel:
+    """``load_model`` (checkpoint or config) and the map settings on its grid."""
+    from trailtr_pl.checkpoint import load_model
+
+    net, grid, model_id = load_model(cfg, app="predict")
+    return MapModel(net=net.to(device), model_id=model_id, settings=map_settings(cfg, grid), device=device,
+                    progress=progress)
 
 
 def parse_region(text: str | None) -> tuple[int, int]:
@@ -88,27 +77,24 @@ def run(cfg: Any) -> list[dict[str, Any]]:
     parse_region(cfg.region)
     if int(cfg.get("devices", 1)) > 1 and not cfg.merge:
         return run_on_devices(cfg)
-    net, data, model_id = load_model(cfg)
-    settings = map_settings(cfg, data)
+    model = map_model(cfg, device=cfg.device, progress=bool(cfg.progress))
     if cfg.merge:
-        summary = merge_regions([Path(p) for p in cfg.merge], Path(cfg.out), settings=settings)
+        summary = merge_regions([Path(p) for p in cfg.merge], Path(cfg.out), settings=model.settings)
         print(json.dumps(summary, indent=1))
         return [summary]
     from trailtr_pl.mapping.trail_blocks import bucket_segments
     from trailtr_pl.prepare import prepare_from_config
 
-    net = net.to(cfg.device)
     folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
     summaries = []
     for folder, out, update in plan_outputs(cfg, folders):
         out.parent.mkdir(parents=True, exist_ok=True)
         # The bucketed segments can be as large as the trails; keep them on the output's disk.
         with scratch_directory(out.parent, f".{out.name}.segments-") as scratch:
-            blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=settings.tiling.block_m,
-                                     min_speed_mps=float(data.get("min_speed_mps", 1.0)),
-                                     rows_per_chunk=int(cfg.trail_chunk_rows), progress=bool(cfg.progress))
-            summary = _build_folder(cfg, net, data, model_id, blocks, out, update, parse_region(cfg.region),
-                                    device=cfg.device, progress=bool(cfg.progress))
+            blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=model.settings.tiling.block_m,
+                                     min_speed_mps=model.grid.min_speed_mps,
+                                     rows_per_chunk=int(cfg.trail_chunk_rows), progress=model.progress)
+            summary = _build_folder(model, blocks, out, update, parse_region(cfg.region))
         print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")
         summaries.append(summary)
     return summaries
@@ -165,15 +151,14 @@ def _density_renderer(blocks: Any) -> Any:
     return render
 
 
-def _build_folder(cfg: Any, net: Any, data: dict[str, Any], model_id: str, blocks: Any, out: Path,
-                  update: Path | None, region: tuple[int, int], *, device: Any, progress: bool) -> dict[str, Any]:
+def _build_folder(model: MapModel, blocks: Any, out: Path, update: Path | None,
+                  region: tuple[int, int]) -> dict[str, Any]:
     from trailtr_pl.mapping.inference import BlockedTilePredictor
 
-    settings = map_settings(cfg, data)
-    predictor = BlockedTilePredictor(net=net, blocks=blocks, tiling=settings.tiling, raster=raster_settings(data),
-                                     device=device)
-    return build_map(hashes=blocks.tile_hashes(settings.tiling), predictor=predictor, settings=settings, out_dir=out,
-                     model_id=model_id, previous=update, region=region, progress=progress,
+    tiling = model.settings.tiling
+    predictor = BlockedTilePredictor(net=model.net, blocks=blocks, tiling=tiling, grid=model.grid, device=model.device)
+    return build_map(hashes=blocks.tile_hashes(tiling), predictor=predictor, settings=model.settings, out_dir=out,
+                     model_id=model.model_id, previous=update, region=region, progress=model.progress,
                      render=_density_renderer(blocks))
 
 
@@ -185,16 +170,15 @@ def run_on_devices(cfg: Any) -> list[dict[str, Any]]:
     into a scratch store that every rank reads. With ``device=cuda`` each rank gets its own GPU.
     """
     from lightning.fabric import Fabric
-    from omegaconf import OmegaConf
 
+    from trailtr_pl.config import run_config
     from trailtr_pl.prepare import prepare_from_config
 
     if cfg.region:
         raise ConfigError(f"region={cfg.region}: devices > 1 splits the area into regions itself; leave region unset")
     plan_outputs(cfg, prepare_from_config(cfg, only=[cfg.split])[cfg.split])  # refuse a bad target before spawning
     # Resolve here: interpolations such as ${hydra:...} need the parent's Hydra state.
-    config = {key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
-              for key in cfg if key != "hydra"}
+    config = run_config(cfg)
     accelerator = "cuda" if str(cfg.device).startswith("cuda") else "cpu"
     fabric = Fabric(accelerator=accelerator, devices=int(cfg.devices), strategy="ddp_spawn")
     return fabric.launch(_predict_rank, config)
@@ -205,7 +189,6 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
 
     from omegaconf import OmegaConf
 
-    from trailtr_pl.mapping.render import render_map
     from trailtr_pl.mapping.store import write_json
     from trailtr_pl.mapping.trail_blocks import TrailBlocks, bucket_segments
     from trailtr_pl.prepare import prepare_from_config
@@ -214,17 +197,15 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
     cfg = OmegaConf.create(config)
     rank, world = fabric.global_rank, fabric.world_size
     progress = bool(cfg.progress) and rank == 0
-    net, data, model_id = load_model(cfg)
-    net = net.to(fabric.device)
-    settings = map_settings(cfg, data)
+    model = map_model(cfg, device=fabric.device, progress=progress)
     out_root = Path(cfg.out)
     work = out_root.parent / f".{out_root.name}.devices"
     if rank == 0:
         shutil.rmtree(work, ignore_errors=True)
         folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
         for k, folder in enumerate(folders):
-            bucket_segments(Path(folder) / "trails.parquet", work / f"segments-{k}", block_m=settings.tiling.block_m,
-                            min_speed_mps=float(data.get("min_speed_mps", 1.0)),
+            bucket_segments(Path(folder) / "trails.parquet", work / f"segments-{k}",
+                            block_m=model.settings.tiling.block_m, min_speed_mps=model.grid.min_speed_mps,
                             rows_per_chunk=int(cfg.trail_chunk_rows), progress=progress).save()
     fabric.barrier()
     if rank != 0:
@@ -232,18 +213,14 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
     plan = plan_outputs(cfg, folders)
     for k, (_, _, update) in enumerate(plan):
         blocks = TrailBlocks.open(work / f"segments-{k}")
-        _build_folder(cfg, net, data, model_id, blocks, work / f"map-{k}" / f"region-{rank}", update, (rank, world),
-                      device=fabric.device, progress=progress)
+        _build_folder(model, blocks, work / f"map-{k}" / f"region-{rank}", update, (rank, world))
     fabric.barrier()
     summaries = []
     if rank == 0:
         for k, (_, out, _) in enumerate(plan):
-            blocks = TrailBlocks.open(work / f"segments-{k}")
-            centres, counts = blocks.density.points()
-            summary = merge_regions(
-                [work / f"map-{k}" / f"region-{r}" for r in range(world)], out, settings=settings,
-                render=lambda lanes, path, xy=centres, w=counts, c=blocks.density.cell_m: render_map(
-                    lanes, xy, path, weights=w, cell_m=c))
+            summary = merge_regions([work / f"map-{k}" / f"region-{r}" for r in range(world)], out,
+                                    settings=model.settings,
+                                    render=_density_renderer(TrailBlocks.open(work / f"segments-{k}")))
             # The merge itself infers nothing; report what the regions did (in parallel: the slowest one).
             regions = [json.loads((work / f"map-{k}" / f"region-{r}" / "summary.json").read_text())
                        for r in range(world)]

@@ -90,8 +90,7 @@ def show_tiles(cfg: Any) -> list[Path]:
     """Entry-point glue: the DataModule of a composed config -> PNGs of ``cfg.n`` tiles of ``cfg.split``."""
     from functools import partial
 
-    from hydra.utils import instantiate
-
+    from trailtr_pl.config import build_datamodule, grid_from_config
     from trailtr_pl.prepare import prepare_from_config
     from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
@@ -99,7 +98,8 @@ def show_tiles(cfg: Any) -> list[Path]:
     check_loader(cfg)
     check_split(cfg)
     integer(cfg, "n", minimum=1)
-    datamodule = instantiate(cfg.data, prepare_fn=partial(prepare_from_config, cfg))
+    grid = grid_from_config(cfg)
+    datamodule = build_datamodule(cfg, grid, prepare_fn=partial(prepare_from_config, cfg))
     datamodule.prepare_data()
     datamodule.setup("fit" if cfg.split in ("train", "val") else "test")
     dataset = datamodule.datasets[cfg.split]
@@ -108,8 +108,8 @@ def show_tiles(cfg: Any) -> list[Path]:
     else:  # spread the picks over the whole fixed grid rather than its first corner
         indices = np.linspace(0, len(dataset) - 1, min(cfg.n, len(dataset))).round().astype(int).tolist()
     out = Path(cfg.paths.output_dir) / "tiles"
-    written = write_tile_pngs(dataset, indices, out, bins=cfg.data.bins, speed_channel=cfg.data.speed_channel,
-                              resolution_m=cfg.data.resolution_m, prefix=cfg.split)
+    written = write_tile_pngs(dataset, indices, out, bins=grid.bins, speed_channel=grid.speed_channel,
+                              resolution_m=grid.resolution_m, prefix=cfg.split)
     print(f"[show_tiles] {len(written)} tiles of {cfg.dataset.name}/{cfg.split} written to {out}")
     return written
 

@@ -20,25 +20,30 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from lightning.pytorch.loggers import TensorBoardLogger
 from lightning.pytorch.utilities.exceptions import SIGTERMException
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from trailtr_pl.checkpoint import load_checkpoint
-from trailtr_pl.config import CONF_DIR
+from trailtr_pl.config import CONF_DIR, grid_from_config, instantiate_with_grid, run_config
+from trailtr_pl.config import build_datamodule as build_data
 from trailtr_pl.errors import RunInterrupted
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.interrupt import stop_on_signals, stop_requested
 from trailtr_pl.prepare import prepare_from_config
 from trailtr_pl.settings import check_train
 
 
-def build_datamodule(cfg: DictConfig) -> L.LightningDataModule:
-    """The DataModule of ``cfg.data``, which prepares ``cfg.dataset`` in ``prepare_data``."""
-    return instantiate(cfg.data, prepare_fn=partial(prepare_from_config, cfg))
+def build_datamodule(cfg: DictConfig, grid: GridSpec | None = None) -> L.LightningDataModule:
+    """The DataModule of ``cfg.data`` on ``grid`` (default: the config's), which prepares ``cfg.dataset`` in
+    ``prepare_data``."""
+    return build_data(cfg, grid or grid_from_config(cfg), prepare_fn=partial(prepare_from_config, cfg))
 
 
-def build_module(cfg: DictConfig) -> L.LightningModule:
+def build_module(cfg: DictConfig, grid: GridSpec | None = None) -> L.LightningModule:
+    """The LightningModule: network, criterion and metric all on the run's one ``grid`` (default: the config's)."""
+    grid = grid or grid_from_config(cfg)
     # Plain containers (not ListConfig) in hyperparameters keep checkpoints loadable with weights_only=True.
-    return instantiate(cfg.module, net=instantiate(cfg.model.net), criterion=instantiate(cfg.model.criterion),
-                       _convert_="all")
+    return instantiate_with_grid(cfg.module, grid, net=instantiate_with_grid(cfg.model.net, grid),
+                                 criterion=instantiate_with_grid(cfg.model.criterion, grid))
 
 
 def build_callbacks(cfg: DictConfig) -> list[L.Callback]:
@@ -90,12 +95,6 @@ def scalar_metrics(metrics: dict[str, Any]) -> dict[str, float]:
     return {k: float(v) for k, v in metrics.items() if getattr(v, "numel", lambda: 1)() == 1}
 
 
-def run_config(cfg: DictConfig, resolve: bool = True) -> dict[str, Any]:
-    """The run's config as plain containers, without Hydra's own node (present when composed in tests)."""
-    return {key: OmegaConf.to_container(cfg[key], resolve=resolve) if OmegaConf.is_config(cfg[key]) else cfg[key]
-            for key in cfg if key != "hydra"}
-
-
 def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the configured model; write ``metrics.json`` into the run folder."""
     start = time.perf_counter()
@@ -104,8 +103,9 @@ def train(cfg: DictConfig) -> dict[str, float]:
     output_dir.mkdir(parents=True, exist_ok=True)
     L.seed_everything(cfg.seed, workers=True)
 
-    datamodule = build_datamodule(cfg)
-    module = build_module(cfg)
+    grid = grid_from_config(cfg)  # before any data is read: a bad grid value is one error line
+    datamodule = build_datamodule(cfg, grid)
+    module = build_module(cfg, grid)
     module.run_config = run_config(cfg)
     loggers = build_loggers(cfg)
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=build_callbacks(cfg), logger=loggers or False)

@@ -19,18 +19,17 @@ import json
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import DictConfig, OmegaConf
 
+from trailtr_pl.config import build_datamodule, grid_from_config, instantiate_with_grid
 from trailtr_pl.data.collate import collate_tiles
-from trailtr_pl.data.dataset import GridTileDataset, TileSize
+from trailtr_pl.data.dataset import GridTileDataset
 from trailtr_pl.evaluate import batch_predictions, centerline_metric, format_results
 from trailtr_pl.model.rule_based import RuleBasedExtractor
 from trailtr_pl.prepare import prepare_from_config
@@ -84,9 +83,8 @@ def coordinate_descent(score: Callable[[dict[str, Any]], float], start: Mapping[
 class TileBatches:
     """The chosen training tiles as collated batches, rendered once per grid sigma (the last ``keep`` kept)."""
 
-    def __init__(self, dataset: GridTileDataset, indices: Sequence[int], *, tile_size: TileSize, batch_size: int,
-                 keep: int = 2) -> None:
-        self.dataset, self.indices, self.tile_size = dataset, list(indices), tile_size
+    def __init__(self, dataset: GridTileDataset, indices: Sequence[int], *, batch_size: int, keep: int = 2) -> None:
+        self.dataset, self.indices = dataset, list(indices)
         self.batch_size, self.keep = int(batch_size), int(keep)
         self._cache: OrderedDict[float, list[dict[str, Any]]] = OrderedDict()
 
@@ -95,8 +93,8 @@ class TileBatches:
         if sigma not in self._cache:
             while len(self._cache) >= self.keep:
                 self._cache.popitem(last=False)
-            rendered = GridTileDataset(self.dataset.sources, tile_size=self.tile_size, targets=self.dataset.targets,
-                                       raster=replace(self.dataset.raster, sigma=sigma), seed=self.dataset.seed)
+            rendered = GridTileDataset(self.dataset.sources, grid=self.dataset.grid.replace(sigma=sigma),
+                                       targets=self.dataset.targets, seed=self.dataset.seed)
             samples = [rendered[i] for i in self.indices]
             self._cache[sigma] = [collate_tiles(samples[i:i + self.batch_size])
                                   for i in range(0, len(samples), self.batch_size)]
@@ -120,7 +118,7 @@ def spread_tiles(dataset: GridTileDataset, max_per_source: int | None) -> list[i
 
 
 def _check_space(space: Mapping[str, Sequence[Any]]) -> None:
-    arguments = set(inspect.signature(RuleBasedExtractor).parameters) - {"bins", "speed_channel"}
+    arguments = set(inspect.signature(RuleBasedExtractor).parameters) - {"grid"}
     unknown = sorted(set(space) - arguments - {GRID_SIGMA})
     if unknown:
         raise ValueError(f"tune.space: {unknown} are neither '{GRID_SIGMA}' nor RuleBasedExtractor arguments "
@@ -139,13 +137,10 @@ def tune(cfg: DictConfig) -> dict[str, Any]:
     _check_space(space)
     metric_name = str(cfg.tune.metric)
 
-    data_cfg = cfg.data.copy()
-    with open_dict(data_cfg):
-        data_cfg.augment = False  # the fixed grid tiles of the training towns
-        data_cfg.num_workers = 0
-        data_cfg.persistent_workers = False
-        data_cfg.pin_memory = False
-    datamodule = instantiate(data_cfg, prepare_fn=partial(prepare_from_config, cfg, only=["train"]))
+    grid = grid_from_config(cfg)
+    # The fixed grid tiles of the training towns, in this process.
+    datamodule = build_datamodule(cfg, grid, augment=False, num_workers=0, persistent_workers=False,
+                                  pin_memory=False, prepare_fn=partial(prepare_from_config, cfg, only=["train"]))
     datamodule.prepare_data()
     datamodule.setup("fit")
     dataset = datamodule.datasets.get("train")
@@ -154,20 +149,19 @@ def tune(cfg: DictConfig) -> dict[str, Any]:
     indices = spread_tiles(dataset, cfg.tune.max_tiles_per_town)
     towns = sorted({source.name for source in dataset.sources})
     print(f"[tune] {len(indices)} of {len(dataset)} grid tiles of the training towns {towns}")
-    batches = TileBatches(dataset, indices, tile_size=datamodule.tile_size, batch_size=int(cfg.tune.batch_size))
+    batches = TileBatches(dataset, indices, batch_size=int(cfg.tune.batch_size))
 
     device = torch.device("cpu")  # the extractor is numpy; the metric is cheap
-    tile_size = (float(data_cfg.tile_width_m), float(data_cfg.tile_height_m))
-    resolution = float(data_cfg.resolution_m)
-    start = {GRID_SIGMA: float(data_cfg.sigma), **{key: cfg.model.net[key] for key in space if key != GRID_SIGMA}}
+    start = {GRID_SIGMA: grid.sigma, **{key: cfg.model.net[key] for key in space if key != GRID_SIGMA}}
     metrics: dict[tuple, dict[str, float]] = {}
 
     def score(settings: dict[str, Any]) -> float:
-        net = instantiate(cfg.model.net, **{k: v for k, v in settings.items() if k != GRID_SIGMA}).eval()
-        metric = centerline_metric(resolution).to(device)
+        net = instantiate_with_grid(cfg.model.net, grid.replace(sigma=settings[GRID_SIGMA]),
+                                    **{k: v for k, v in settings.items() if k != GRID_SIGMA}).eval()
+        metric = centerline_metric(grid).to(device)
         with torch.no_grad():
             for batch in batches(settings[GRID_SIGMA]):
-                metric.update(*batch_predictions(net, batch, tile_size, device))
+                metric.update(*batch_predictions(net, batch, grid, device))
         values = {k: float(v) for k, v in metric.compute().items()}
         metrics[tuple(sorted(settings.items()))] = values
         return values[metric_name]
@@ -190,8 +184,8 @@ def tune(cfg: DictConfig) -> dict[str, Any]:
               "metric": metric_name, "space": space, "rounds": int(cfg.tune.rounds), "start": start,
               "start_metrics": history[0]["metrics"], "best": best, "best_metrics": best_metrics,
               "evaluations": len(history), "wall_seconds": round(wall, 1), "history": history,
-              "grid": {k: data_cfg[k] for k in ("bins", "speed_channel", "resolution_m", "tile_width_m",
-                                                "tile_height_m", "normalise")}}
+              "grid": {k: grid.to_dict()[k] for k in ("bins", "speed_channel", "resolution_m", "tile_width_m",
+                                                      "tile_height_m", "normalise")}}
     (output_dir / "results.json").write_text(json.dumps(result, indent=2, default=str))
     (output_dir / "results.md").write_text(results_markdown(result))
     print(format_results(best_metrics, title=f"best on {cfg.dataset.name}/train, {len(indices)} tiles"))

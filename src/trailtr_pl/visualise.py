@@ -10,6 +10,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from trailtr_pl.grid import PAPER_GRID  # noqa: E402
+
 
 def draw_lines(ax, lines: np.ndarray, *, color: str, width: float = 1.2, alpha=1.0, arrows: bool = True) -> None:
     """Draw (N, m, 2) polylines in metres with an arrow on each showing the driving direction."""
@@ -25,7 +27,7 @@ def draw_lines(ax, lines: np.ndarray, *, color: str, width: float = 1.2, alpha=1
 
 
 def draw_predictions(*, grid: np.ndarray, gt_lines: np.ndarray, pred_lines: np.ndarray,
-                     pred_scores: np.ndarray | None = None, tile_size_m: tuple[float, float] = (60.0, 30.0),
+                     pred_scores: np.ndarray | None = None, tile_size_m: tuple[float, float] = PAPER_GRID.tile_size_m,
                      score_threshold: float = 0.3, title: str | None = None) -> Figure:
     """Trail density (sum of the direction channels) with GT in red and predictions in blue.
 

@@ -22,29 +22,30 @@ import numpy as np
 
 
 def _build(mode: str, folder: str, out: str, chunk_rows: int, block_m: float, queue) -> None:
-    from trailtr_pl.data.dataset import RasterSettings, prepare_trails
+    from trailtr_pl.data.dataset import prepare_trails
     from trailtr_pl.format import read_dataset
+    from trailtr_pl.grid import PAPER_GRID
     from trailtr_pl.mapping.inference import BlockedTilePredictor, TilePredictor
     from trailtr_pl.mapping.pipeline import MapSettings, build_map, plan_hashes
     from trailtr_pl.mapping.tiling import MapTiling
     from trailtr_pl.mapping.trail_blocks import bucket_segments
     from trailtr_pl.model.rule_based import RuleBasedExtractor
 
-    settings = MapSettings(tiling=MapTiling(block_m=block_m))
-    raster = RasterSettings(bins=6, speed_channel=True, sigma=2.0)
-    net = RuleBasedExtractor(bins=6, speed_channel=True)
+    grid = PAPER_GRID  # the paper's grid (sigma 2 cells, as conf/train.yaml)
+    settings = MapSettings(grid=grid, tiling=MapTiling.of_grid(grid, block_m=block_m))
+    net = RuleBasedExtractor(grid=grid)
     baseline = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     started = time.perf_counter()
     if mode == "streamed":
         blocks = bucket_segments(Path(folder) / "trails.parquet", Path(out) / "segments",
                                  block_m=settings.tiling.block_m, rows_per_chunk=chunk_rows, progress=False)
-        predictor = BlockedTilePredictor(net=net, blocks=blocks, tiling=settings.tiling, raster=raster)
+        predictor = BlockedTilePredictor(net=net, blocks=blocks, tiling=settings.tiling, grid=grid)
         hashes = blocks.tile_hashes(settings.tiling)
     else:
         dataset = read_dataset(folder)
         dataset.lanes = None
         prepared = prepare_trails(dataset)
-        predictor = TilePredictor(net=net, segments=prepared.segments, index=prepared.index, raster=raster)
+        predictor = TilePredictor(net=net, segments=prepared.segments, index=prepared.index, grid=grid)
         hashes = plan_hashes(prepared.segments, prepared.index, settings.tiling)
     summary = build_map(hashes=hashes, predictor=predictor, settings=settings, out_dir=Path(out) / "map",
                         model_id="rule_based", progress=False)

@@ -19,34 +19,30 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from trailtr_pl.data.dataset import RasterSettings, prepare_trails
+from trailtr_pl.data.dataset import prepare_trails
 from trailtr_pl.format import TrailDataset
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.mapping.inference import TilePredictor
 from trailtr_pl.mapping.pipeline import MapSettings, build_map, plan_hashes
 from trailtr_pl.mapping.tiling import MapTiling
 from trailtr_pl.synthetic import road_grid_dataset
 
-DEFAULT_GRID = {"bins": 6, "speed_channel": True, "sigma": 2.0, "tile_width_m": 60.0, "tile_height_m": 30.0,
-                "resolution_m": 0.3, "num_points": 20}
 
-
-def _nets(ckpt: str | None) -> dict[str, tuple[torch.nn.Module, dict]]:
-    """name -> (network, the grid settings it reads); a checkpoint brings its own grid settings."""
+def _nets(ckpt: str | None) -> dict[str, tuple[torch.nn.Module, GridSpec]]:
+    """name -> (network, the GridSpec it reads); a checkpoint brings its own grid."""
     from trailtr_pl.model.rule_based import RuleBasedExtractor
     from trailtr_pl.model.trailtr import TrailTR
 
     if ckpt:
-        from trailtr_pl.checkpoint import load_net
+        from trailtr_pl.checkpoint import load_trained
 
-        learned, run_config = load_net(ckpt)
-        learned_grid = {**DEFAULT_GRID, **{k: run_config["data"][k] for k in DEFAULT_GRID if k in run_config["data"]}}
+        learned, learned_grid, _ = load_trained(ckpt)
     else:
         torch.manual_seed(0)
-        learned = TrailTR(in_channels=7, backbone="resnet18", d_model=128, num_heads=8, num_layers=3,
+        learned_grid = PAPER_GRID
+        learned = TrailTR(grid=learned_grid, backbone="resnet18", d_model=128, num_heads=8, num_layers=3,
                           dim_feedforward=256, num_queries=30, num_queries_one2many=0).eval()
-        learned_grid = DEFAULT_GRID
-    return {"rule_based": (RuleBasedExtractor(bins=6, speed_channel=True), DEFAULT_GRID),
-            "trailtr_small": (learned, learned_grid)}
+    return {"rule_based": (RuleBasedExtractor(grid=PAPER_GRID), PAPER_GRID), "trailtr_small": (learned, learned_grid)}
 
 
 def main(argv: list[str]) -> None:
@@ -61,15 +57,13 @@ def main(argv: list[str]) -> None:
 
     prepared = prepare_trails(TrailDataset(Path("."), meta, derive_motion(trails), None))
     for name, (net, grid) in _nets(args.ckpt).items():
-        settings = MapSettings(tiling=MapTiling(width_m=grid["tile_width_m"], height_m=grid["tile_height_m"],
-                                                resolution_m=grid["resolution_m"]), num_points=grid["num_points"])
+        settings = MapSettings(grid=grid, tiling=MapTiling.of_grid(grid))
         hashes = plan_hashes(prepared.segments, prepared.index, settings.tiling)
         area = len(hashes) * settings.tiling.tile_area_km2()
         print(f"{name}: area {len(hashes)} tiles, {area:.4f} km2 (tile stride cells), "
-              f"{grid['resolution_m']} m cells; device {args.device}")
-        raster = RasterSettings(bins=grid["bins"], speed_channel=grid["speed_channel"], sigma=grid["sigma"])
+              f"{grid.resolution_m} m cells; device {args.device}")
         predictor = TilePredictor(net=net.to(args.device), segments=prepared.segments, index=prepared.index,
-                                  raster=raster, device=args.device)
+                                  grid=grid, device=args.device)
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "map"
             full = build_map(hashes=hashes, predictor=predictor, settings=settings, out_dir=out, model_id=name,

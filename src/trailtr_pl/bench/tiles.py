@@ -18,10 +18,11 @@ import numpy as np
 import torch
 from scipy.ndimage import gaussian_filter
 
-from trailtr_pl.data.dataset import GridTileDataset, RandomTileDataset, RasterSettings, prepare_trails
+from trailtr_pl.data.dataset import GridTileDataset, RandomTileDataset, prepare_trails
 from trailtr_pl.data.raster import Segments, rasterise, segment_yaw, yaw_bins
 from trailtr_pl.data.tiles import Tile, sample_tile
 from trailtr_pl.format import TrailDataset, read_dataset
+from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.synthetic import road_grid_dataset
 
 
@@ -88,10 +89,10 @@ def main(argv: list[str]) -> None:
           f"{len(source.segments)} moving segments; prepare (segments, index, support filter, lane graph) "
           f"{time.perf_counter() - start:.2f} s")
 
-    raster = RasterSettings(sigma=args.sigma)
+    grid = PAPER_GRID.replace(sigma=args.sigma)
     bare = replace(source, graph=None)
-    train = RandomTileDataset([bare], tiles_per_epoch=args.tiles, raster=raster)
-    val = GridTileDataset([bare], raster=raster)
+    train = RandomTileDataset([bare], grid=grid, tiles_per_epoch=args.tiles)
+    val = GridTileDataset([bare], grid=grid)
     for label, src in (("raster only", bare), ("raster + GT", source)):
         if src.graph is None and label != "raster only":
             continue

@@ -21,13 +21,11 @@ from trailtr_pl.data.dataset import (
     GridTileDataset,
     PreparedTrails,
     RandomTileDataset,
-    RasterSettings,
     TargetSettings,
-    TileSize,
     prepare_trails,
     sample_seed,
 )
-from trailtr_pl.data.raster import Normalise
+from trailtr_pl.grid import GridSpec
 
 _STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
 
@@ -62,21 +60,12 @@ class TrailDataModule(L.LightningDataModule):
     def __init__(
         self,
         *,
+        grid: GridSpec,
         train_dirs: Sequence[str | Path] = (),
         val_dirs: Sequence[str | Path] = (),
         test_dirs: Sequence[str | Path] = (),
         train_weights: Sequence[float] | None = None,
         prepare_fn: Callable[[], dict[str, list[Path]]] | None = None,
-        tile_width_m: float = 60.0,
-        tile_height_m: float = 30.0,
-        resolution_m: float = 0.3,
-        bins: int = 6,
-        speed_channel: bool = True,
-        sigma: float = 1.0,
-        normalise: Normalise = "none",
-        min_speed_mps: float = 1.0,
-        min_footprint_m: float | None = None,
-        speed_scale_mps: float = 1.0,
         augment: bool = True,
         keep_fraction: Sequence[float] = (0.3, 1.0),
         tiles_per_epoch: int = 2000,
@@ -85,7 +74,6 @@ class TrailDataModule(L.LightningDataModule):
         yaw_tolerance_deg: float = 30.0,
         support_min_speed_mps: float = 1.0,
         min_kept_support_fraction: float | None = None,
-        num_points: int = 20,
         max_paths: int = 200,
         batch_size: int = 8,
         num_workers: int = 0,
@@ -94,6 +82,7 @@ class TrailDataModule(L.LightningDataModule):
         seed: int = 0,
     ) -> None:
         """Args (beyond the obvious):
+            grid: tile size and resolution, the trail grid and the points per GT line (``GridSpec``).
             train_weights: one per ``train_dirs`` entry; the datasets found under an entry share its
                 weight equally. Default: every dataset equally likely.
             augment: random rotated tiles with a random ``keep_fraction`` share of the trails; False
@@ -111,11 +100,10 @@ class TrailDataModule(L.LightningDataModule):
                              f"for {len(self.dirs['train'])}")
         self.train_weights = None if train_weights is None else [float(w) for w in train_weights]
         self.prepare_fn = prepare_fn
-        self.tile_size = TileSize(tile_width_m, tile_height_m, resolution_m)
-        self.raster = RasterSettings(bins=bins, speed_channel=speed_channel, sigma=sigma, min_speed_mps=min_speed_mps,
-                                     normalise=normalise, min_footprint_m=min_footprint_m,
-                                     speed_scale_mps=speed_scale_mps)
-        self.targets = TargetSettings(num_points=num_points, max_paths=max_paths,
+        if not isinstance(grid, GridSpec):
+            raise TypeError(f"grid must be a GridSpec, got {type(grid).__name__}")
+        self.grid = grid
+        self.targets = TargetSettings(max_paths=max_paths,
                                       min_support_fraction=min_support_fraction, yaw_tolerance_deg=yaw_tolerance_deg,
                                       support_min_speed_mps=support_min_speed_mps,
                                       min_kept_support_fraction=min_kept_support_fraction)
@@ -131,7 +119,7 @@ class TrailDataModule(L.LightningDataModule):
 
     @property
     def in_channels(self) -> int:
-        return self.raster.channels
+        return self.grid.channels
 
     def prepare_data(self) -> None:
         if self.prepare_fn is not None:
@@ -156,7 +144,7 @@ class TrailDataModule(L.LightningDataModule):
                 raise FileNotFoundError(f"{split}: no trail dataset (meta.json) under {entry}")
             for folder in folders:
                 if folder not in self._prepared:
-                    self._prepared[folder] = prepare_trails(read_dataset(folder), min_speed_mps=self.raster.min_speed_mps,
+                    self._prepared[folder] = prepare_trails(read_dataset(folder), min_speed_mps=self.grid.min_speed_mps,
                                                             targets=self.targets)
                 sources.append(self._prepared[folder])
                 weights.append(weight / len(folders) if self.train_weights else 1.0)
@@ -164,7 +152,7 @@ class TrailDataModule(L.LightningDataModule):
 
     def _build(self, split: str) -> Dataset:
         sources, weights = self._sources(split)
-        common = dict(tile_size=self.tile_size, raster=self.raster, targets=self.targets)
+        common = dict(grid=self.grid, targets=self.targets)
         if split == "train" and self.augment:
             return RandomTileDataset(sources, tiles_per_epoch=self.tiles_per_epoch, weights=weights,
                                      keep_fraction=self.keep_fraction, seed=self.seed, **common)

@@ -27,42 +27,20 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from trailtr_pl.data.raster import Normalise, Segments, rasterise_with_mask, segments_from_trails
+from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask, segments_from_trails
+from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.data.tiles import SamplingArea, Tile, grid_tiles, points_bounds, sample_tile
+from trailtr_pl.grid import GridSpec
 
 if TYPE_CHECKING:
     from trailtr_pl.format import TrailDataset
 
 
 @dataclass(frozen=True)
-class RasterSettings:
-    """Keyword arguments of ``raster.rasterise``."""
-
-    bins: int = 6
-    speed_channel: bool = True
-    sigma: float = 1.0
-    min_speed_mps: float = 1.0
-    normalise: Normalise = "none"
-    min_footprint_m: float | None = None
-    speed_scale_mps: float = 1.0
-
-    @property
-    def channels(self) -> int:
-        return self.bins + int(self.speed_channel)
-
-
-@dataclass(frozen=True)
-class TileSize:
-    width_m: float = 60.0
-    height_m: float = 30.0
-    resolution_m: float = 0.3
-
-
-@dataclass(frozen=True)
 class TargetSettings:
-    """Ground truth: support filter (``support.filter_supported_lanes``) and ``targets.tile_targets``."""
+    """Ground truth: support filter (``support.filter_supported_lanes``) and ``targets.tile_targets`` (whose
+    points per line, ``num_points``, come from the ``GridSpec``)."""
 
-    num_points: int = 20
     max_paths: int = 200
     min_support_fraction: float = 0.5
     yaw_tolerance_deg: float = 30.0
@@ -70,46 +48,6 @@ class TargetSettings:
     # Training tiles that keep a random share of the trails: drop GT lines with less than this share of
     # their length in the kept trails' mask, so no target is left without evidence (None: keep all).
     min_kept_support_fraction: float | None = None
-
-
-class SegmentIndex:
-    """Bucket grid over segment midpoints: the segments that can touch a rotated tile, quickly.
-
-    Segments are sorted by bucket (row-major), so the buckets of one bucket row within a column range
-    form one contiguous slice; a query is one slice per bucket row.
-    """
-
-    def __init__(self, segments: Segments, bucket_m: float = 20.0) -> None:
-        self.bucket_m = bucket_m
-        midpoints = (segments.start + segments.end) / 2
-        self.origin = midpoints.min(axis=0) if len(segments) else np.zeros(2)
-        cells = np.floor((midpoints - self.origin) / bucket_m).astype(np.int64)
-        self.nx, self.ny = (cells.max(axis=0) + 1).tolist() if len(segments) else (1, 1)
-        key = cells[:, 1] * self.nx + cells[:, 0]
-        self.order = np.argsort(key, kind="stable")
-        self.starts = np.searchsorted(key[self.order], np.arange(self.nx * self.ny + 1))
-        # A segment reaches at most half its length plus half its (footprint) width from its midpoint.
-        half_length = np.hypot(*(segments.end - segments.start).T) / 2
-        self.reach = float((half_length + segments.width / 2).max(initial=0.0)) + 1.0
-
-    def query(self, tile: Tile, pad_m: float = 0.0) -> np.ndarray:
-        """Sorted indices of the segments whose midpoints lie within ``reach + pad_m`` of the tile's bounding box.
-
-        Every segment whose footprint touches the tile is included; with ``pad_m``, also every segment
-        passing within ``pad_m`` of it (whatever the widths of the other indexed segments).
-        """
-        corners = tile.tile_to_world(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-                                     * np.array([tile.width_m / 2, tile.height_m / 2]))
-        reach = self.reach + pad_m
-        lo = np.floor((corners.min(axis=0) - reach - self.origin) / self.bucket_m).astype(np.int64)
-        hi = np.floor((corners.max(axis=0) + reach - self.origin) / self.bucket_m).astype(np.int64)
-        x0, x1 = max(lo[0], 0), min(hi[0], self.nx - 1)
-        y0, y1 = max(lo[1], 0), min(hi[1], self.ny - 1)
-        if x0 > x1 or y0 > y1:
-            return np.zeros(0, dtype=np.int64)
-        rows = np.arange(y0, y1 + 1) * self.nx
-        slices = [self.order[self.starts[r + x0]:self.starts[r + x1 + 1]] for r in rows]
-        return np.sort(np.concatenate(slices))
 
 
 @dataclass
@@ -164,7 +102,7 @@ def sample_seed(*keys: int) -> int:
     return int(np.random.SeedSequence([int(k) for k in keys]).generate_state(2, np.uint32).view(np.uint64)[0] >> 1)
 
 
-def render_sample(source: PreparedTrails, tile: Tile, *, raster: RasterSettings, targets: TargetSettings,
+def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets: TargetSettings,
                   keep_fraction: float | None = None, rng: np.random.Generator | None = None,
                   meta: dict[str, Any] | None = None) -> dict[str, Any]:
     """The sample dict of one tile (module docstring); ``keep_fraction`` keeps that share of the tile's
@@ -177,13 +115,13 @@ def render_sample(source: PreparedTrails, tile: Tile, *, raster: RasterSettings,
         count = max(1, int(round(keep_fraction * len(trails))))
         kept = rng.choice(trails, size=count, replace=False)
         segments = segments.take(np.isin(segments.trail, kept))
-    grid, mask = rasterise_with_mask(segments, tile, **asdict(raster))
-    points, points_norm, truncated = _targets(source, tile, targets)
+    raster, mask = rasterise_with_mask(segments, tile, **asdict(RasterSettings.of_grid(grid)))
+    points, points_norm, truncated = _targets(source, tile, targets, grid.num_points)
     if keep_fraction is not None and targets.min_kept_support_fraction is not None and len(points):
         supported = mask_support(points, mask, tile) >= targets.min_kept_support_fraction
         points, points_norm = points[supported], points_norm[supported]
     return {
-        "grid": torch.from_numpy(grid),
+        "grid": torch.from_numpy(raster),
         "mask": torch.from_numpy(mask),
         "tile_pose": torch.tensor([tile.cx, tile.cy, tile.theta], dtype=torch.float64),
         "gt_points": torch.from_numpy(points),
@@ -214,13 +152,14 @@ def mask_support(lines: np.ndarray, mask: np.ndarray, tile: Tile, step_m: float 
     return covered / np.maximum(total, 1e-12)
 
 
-def _targets(source: PreparedTrails, tile: Tile, targets: TargetSettings) -> tuple[np.ndarray, np.ndarray, bool]:
+def _targets(source: PreparedTrails, tile: Tile, targets: TargetSettings,
+             num_points: int) -> tuple[np.ndarray, np.ndarray, bool]:
     if source.graph is None:
-        empty = np.zeros((0, targets.num_points, 2), dtype=np.float32)
+        empty = np.zeros((0, num_points, 2), dtype=np.float32)
         return empty, empty.copy(), False
     from trailtr_pl.data.targets import tile_targets
 
-    gt = tile_targets(source.graph, tile, num_points=targets.num_points, max_paths=targets.max_paths)
+    gt = tile_targets(source.graph, tile, num_points=num_points, max_paths=targets.max_paths)
     return (np.ascontiguousarray(gt.points, dtype=np.float32), np.ascontiguousarray(gt.points_norm, dtype=np.float32),
             bool(gt.truncated))
 
@@ -228,16 +167,16 @@ def _targets(source: PreparedTrails, tile: Tile, targets: TargetSettings) -> tup
 class GridTileDataset(Dataset):
     """The fixed tiling of every dataset, concatenated in order; index -> tile is deterministic."""
 
-    def __init__(self, sources: Sequence[PreparedTrails], *, tile_size: TileSize = TileSize(),
-                 raster: RasterSettings = RasterSettings(), targets: TargetSettings = TargetSettings(),
+    def __init__(self, sources: Sequence[PreparedTrails], *, grid: GridSpec, targets: TargetSettings = TargetSettings(),
                  stride_m: float | tuple[float, float] | None = None, stride_fraction: float = 1.0,
                  seed: int = 0) -> None:
         self.sources = list(sources)
-        self.raster, self.targets, self.seed = raster, targets, seed
+        self.grid, self.targets, self.seed = grid, targets, seed
         self.tiles: list[tuple[int, Tile]] = []
         for k, source in enumerate(self.sources):
             points = source.trail_points
-            for tile in grid_tiles(points_bounds(points), **asdict(tile_size), stride_m=stride_m,
+            for tile in grid_tiles(points_bounds(points), width_m=grid.tile_width_m, height_m=grid.tile_height_m,
+                                   resolution_m=grid.resolution_m, stride_m=stride_m,
                                    stride_fraction=stride_fraction, occupied=points):
                 self.tiles.append((k, tile))
 
@@ -248,7 +187,7 @@ class GridTileDataset(Dataset):
         source_index, tile = self.tiles[index]
         # Nothing here is random; the seed is recorded so every sample carries one, as in training.
         meta = {"tile_index": int(index), "seed": sample_seed(self.seed, index), "epoch": -1}
-        return render_sample(self.sources[source_index], tile, raster=self.raster, targets=self.targets, meta=meta)
+        return render_sample(self.sources[source_index], tile, grid=self.grid, targets=self.targets, meta=meta)
 
 
 class RandomTileDataset(Dataset):
@@ -259,9 +198,8 @@ class RandomTileDataset(Dataset):
     ``0 .. n-1`` indexing instead.
     """
 
-    def __init__(self, sources: Sequence[PreparedTrails], *, tiles_per_epoch: int,
-                 weights: Sequence[float] | None = None, tile_size: TileSize = TileSize(),
-                 raster: RasterSettings = RasterSettings(), targets: TargetSettings = TargetSettings(),
+    def __init__(self, sources: Sequence[PreparedTrails], *, grid: GridSpec, tiles_per_epoch: int,
+                 weights: Sequence[float] | None = None, targets: TargetSettings = TargetSettings(),
                  keep_fraction: tuple[float, float] = (0.3, 1.0), rotate: bool = True, seed: int = 0) -> None:
         if not sources:
             raise ValueError("RandomTileDataset needs at least one dataset")
@@ -274,7 +212,7 @@ class RandomTileDataset(Dataset):
             raise ValueError(f"keep_fraction must satisfy 0 < min <= max <= 1, got {keep_fraction}")
         self.weights = weights / weights.sum()
         self.tiles_per_epoch = int(tiles_per_epoch)
-        self.tile_size, self.raster, self.targets = tile_size, raster, targets
+        self.grid, self.targets = grid, targets
         self.keep_fraction, self.rotate, self.seed = (float(lo), float(hi)), rotate, seed
         self.epoch = 0
 
@@ -291,8 +229,9 @@ class RandomTileDataset(Dataset):
         rng = np.random.default_rng(seed)
         source_index = int(rng.choice(len(self.sources), p=self.weights))
         source = self.sources[source_index]
-        tile = sample_tile(rng, area=source.area, **asdict(self.tile_size), rotate=self.rotate)
+        tile = sample_tile(rng, area=source.area, width_m=self.grid.tile_width_m, height_m=self.grid.tile_height_m,
+                           resolution_m=self.grid.resolution_m, rotate=self.rotate)
         keep = float(rng.uniform(*self.keep_fraction))
         meta = {"tile_index": item, "seed": seed, "epoch": epoch}
-        return render_sample(source, tile, raster=self.raster, targets=self.targets, keep_fraction=keep, rng=rng,
+        return render_sample(source, tile, grid=self.grid, targets=self.targets, keep_fraction=keep, rng=rng,
                              meta=meta)

@@ -26,17 +26,40 @@ a (locally weighted) mean speed instead of fading at trail edges. Optional ``log
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import pandas as pd
 from scipy.ndimage import gaussian_filter, maximum_filter
 
 from trailtr_pl.data.tiles import Tile
+from trailtr_pl.grid import PAPER_GRID, GridSpec, Normalise
 
 _MIN_DISPLACEMENT_M = 1e-6
 DEFAULT_WIDTH_M = 1.8
-Normalise = Literal["none", "log1p"]
+_P = PAPER_GRID
+
+
+@dataclass(frozen=True)
+class RasterSettings:
+    """Keyword arguments of ``rasterise`` / ``rasterise_with_mask``: the raster part of a ``GridSpec``."""
+
+    bins: int
+    speed_channel: bool
+    sigma: float
+    min_speed_mps: float
+    normalise: Normalise
+    min_footprint_m: float | None
+    speed_scale_mps: float
+
+    @classmethod
+    def of_grid(cls, grid: GridSpec) -> RasterSettings:
+        return cls(bins=grid.bins, speed_channel=grid.speed_channel, sigma=grid.sigma,
+                   min_speed_mps=grid.min_speed_mps, normalise=grid.normalise, min_footprint_m=grid.min_footprint_m,
+                   speed_scale_mps=grid.speed_scale_mps)
+
+    @property
+    def channels(self) -> int:
+        return self.bins + int(self.speed_channel)
 
 
 @dataclass(frozen=True)
@@ -224,10 +247,10 @@ def accumulate(segments: Segments, tile: Tile, *, bins: int = 6, min_speed_mps: 
             speed_sum.reshape(height, width).astype(np.float32))
 
 
-def rasterise_with_mask(segments: Segments, tile: Tile, *, bins: int = 6, speed_channel: bool = True,
-                        sigma: float = 1.0, min_speed_mps: float = 1.0, normalise: Normalise = "none",
-                        min_footprint_m: float | None = None,
-                        speed_scale_mps: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def rasterise_with_mask(segments: Segments, tile: Tile, *, bins: int = _P.bins, speed_channel: bool = _P.speed_channel,
+                        sigma: float = _P.sigma, min_speed_mps: float = _P.min_speed_mps,
+                        normalise: Normalise = _P.normalise, min_footprint_m: float | None = _P.min_footprint_m,
+                        speed_scale_mps: float = _P.speed_scale_mps) -> tuple[np.ndarray, np.ndarray]:
     """The trail grid of one tile and its trail mask.
 
     ``speed_scale_mps`` divides the speed channel, so that it can be brought to the scale of the
@@ -264,9 +287,10 @@ def rasterise_with_mask(segments: Segments, tile: Tile, *, bins: int = 6, speed_
     return np.concatenate(channels, axis=0).astype(np.float32, copy=False), mask
 
 
-def rasterise(segments: Segments, tile: Tile, *, bins: int = 6, speed_channel: bool = True, sigma: float = 1.0,
-              min_speed_mps: float = 1.0, normalise: Normalise = "none",
-              min_footprint_m: float | None = None, speed_scale_mps: float = 1.0) -> np.ndarray:
+def rasterise(segments: Segments, tile: Tile, *, bins: int = _P.bins, speed_channel: bool = _P.speed_channel,
+              sigma: float = _P.sigma, min_speed_mps: float = _P.min_speed_mps, normalise: Normalise = _P.normalise,
+              min_footprint_m: float | None = _P.min_footprint_m, speed_scale_mps: float = _P.speed_scale_mps,
+              ) -> np.ndarray:
     """(C, H, W) float32 trail grid of one tile; see ``rasterise_with_mask``."""
     grid, _ = rasterise_with_mask(segments, tile, bins=bins, speed_channel=speed_channel, sigma=sigma,
                                   min_speed_mps=min_speed_mps, normalise=normalise,

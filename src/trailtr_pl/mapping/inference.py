@@ -14,13 +14,14 @@ import numpy as np
 import torch
 from torch import nn
 
-from trailtr_pl.data.dataset import RasterSettings, SegmentIndex
-from trailtr_pl.data.raster import Segments, rasterise_with_mask
+from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask
+from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.data.tiles import Tile
-from trailtr_pl.lit_module import predictions_in_metres
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.mapping.store import TilePrediction
 from trailtr_pl.mapping.tiling import MapTiling
 from trailtr_pl.mapping.trail_blocks import TrailBlocks
+from trailtr_pl.model.postprocess import predictions_in_metres
 
 
 class TilePredictor:
@@ -29,13 +30,14 @@ class TilePredictor:
     Args:
         net: the network, already on ``device`` and in eval mode.
         segments, index: the area's moving trail segments and their bucket index.
-        raster: grid settings the network was trained with.
+        grid: the GridSpec the network was trained with (the tiles must have its size).
         device: where the grids go.
     """
 
-    def __init__(self, *, net: nn.Module, segments: Segments, index: SegmentIndex, raster: RasterSettings,
+    def __init__(self, *, net: nn.Module, segments: Segments, index: SegmentIndex, grid: GridSpec,
                  device: torch.device | str = "cpu") -> None:
-        self.net, self.segments, self.index, self.raster = net, segments, index, raster
+        self.net, self.segments, self.index, self.grid = net, segments, index, grid
+        self.raster = RasterSettings.of_grid(grid)
         self.device = torch.device(device)
         self.render_s = 0.0  # time spent rasterising grids (CPU) and in the network (device), for benchmarks
         self.net_s = 0.0
@@ -57,8 +59,10 @@ class TilePredictor:
             torch.cuda.synchronize(self.device)
         self.render_s += rendered - started
         self.net_s += time.perf_counter() - rendered
-        size = (tiles[0].width_m, tiles[0].height_m)
-        per_tile = predictions_in_metres({k: v for k, v in outputs.items() if k != "aux_outputs"}, size)
+        if (tiles[0].width_m, tiles[0].height_m) != self.grid.tile_size_m:
+            raise ValueError(f"tiles of {tiles[0].width_m} x {tiles[0].height_m} m for a network of "
+                             f"{self.grid.tile_width_m} x {self.grid.tile_height_m} m tiles")
+        per_tile = predictions_in_metres({k: v for k, v in outputs.items() if k != "aux_outputs"}, self.grid)
         out = []
         for tile, pred in zip(tiles, per_tile, strict=True):
             lines = tile.tile_to_world(pred["lines"].detach().double().cpu().numpy())
@@ -73,9 +77,9 @@ class BlockedTilePredictor:
     the area can be as large as the disk holds.
     """
 
-    def __init__(self, *, net: nn.Module, blocks: TrailBlocks, tiling: MapTiling, raster: RasterSettings,
+    def __init__(self, *, net: nn.Module, blocks: TrailBlocks, tiling: MapTiling, grid: GridSpec,
                  device: torch.device | str = "cpu") -> None:
-        self.net, self.blocks, self.tiling, self.raster, self.device = net, blocks, tiling, raster, device
+        self.net, self.blocks, self.tiling, self.grid, self.device = net, blocks, tiling, grid, device
         self.radius = blocks.radius(tiling)
         self.render_s = 0.0
         self.net_s = 0.0
@@ -87,7 +91,7 @@ class BlockedTilePredictor:
             groups.setdefault(self.tiling.block_of(tile), []).append(position)
         for block, positions in groups.items():
             segments, index = self.blocks.neighbourhood(block, self.radius)
-            predictor = TilePredictor(net=self.net, segments=segments, index=index, raster=self.raster,
+            predictor = TilePredictor(net=self.net, segments=segments, index=index, grid=self.grid,
                                       device=self.device)
             for position, prediction in zip(positions, predictor([tiles[p] for p in positions]), strict=True):
                 out[position] = prediction

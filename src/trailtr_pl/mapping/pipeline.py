@@ -37,6 +37,7 @@ from trailtr_pl.data.tiles import Tile
 from trailtr_pl.format import Lane, validate_lanes
 from trailtr_pl.format.lanes import encode_lanes
 from trailtr_pl.geometry import polyline_length
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.mapping.lane_graph import GraphSettings, build_lane_graph
 from trailtr_pl.mapping.stitch import StitchSettings, stitch_block
 from trailtr_pl.mapping.store import (
@@ -68,16 +69,30 @@ FORMAT = MAP_FORMAT
 
 @dataclass(frozen=True)
 class MapSettings:
+    """Everything the map pipeline is configured with: the network's ``grid`` (trail grid, tile size and
+    points per line), how the area is tiled, stitched and linked, and the inference batch size."""
+
+    grid: GridSpec = PAPER_GRID
     tiling: MapTiling = field(default_factory=MapTiling)
     stitch: StitchSettings = field(default_factory=StitchSettings)
     graph: GraphSettings = field(default_factory=GraphSettings)
-    num_points: int = 20
     batch_size: int = 8
 
+    def __post_init__(self) -> None:
+        size = (self.tiling.width_m, self.tiling.height_m, self.tiling.resolution_m)
+        if size != (self.grid.tile_width_m, self.grid.tile_height_m, self.grid.resolution_m):
+            raise ValueError(f"the map tiling's tiles {size} are not the grid's "
+                             f"{(self.grid.tile_width_m, self.grid.tile_height_m, self.grid.resolution_m)}")
+
+    @property
+    def num_points(self) -> int:
+        return self.grid.num_points
+
     def fingerprint(self, model_id: str) -> dict[str, Any]:
-        """What stored predictions and pieces depend on; a previous map with another one is not reused."""
-        return {"format": FORMAT, "model": model_id, "tiling": asdict(self.tiling), "stitch": asdict(self.stitch),
-                "num_points": self.num_points}
+        """What stored predictions and pieces depend on; a previous map with another one is not reused.
+        The grid is part of it: another sigma or bin count renders other grids, so other lines."""
+        return {"format": FORMAT, "model": model_id, "grid": self.grid.to_dict(), "tiling": asdict(self.tiling),
+                "stitch": asdict(self.stitch), "num_points": self.num_points}
 
 
 def plan_hashes(segments: Segments, index: Any, tiling: MapTiling) -> dict[str, str]:

@@ -21,6 +21,7 @@ import numpy as np
 
 from trailtr_pl.data.raster import Segments
 from trailtr_pl.data.tiles import Tile
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 
 Block = tuple[int, int]
 # Segments passing this close to a tile are part of its content hash (footprint half width plus smoothing).
@@ -29,12 +30,17 @@ HASH_PAD_M = 3.0
 
 @dataclass(frozen=True)
 class MapTiling:
-    width_m: float = 60.0
-    height_m: float = 30.0
-    resolution_m: float = 0.3
+    width_m: float = PAPER_GRID.tile_width_m
+    height_m: float = PAPER_GRID.tile_height_m
+    resolution_m: float = PAPER_GRID.resolution_m
     stride_fraction: float = 0.5
     block_m: float = 240.0
     margin_m: float = 10.0
+
+    @classmethod
+    def of_grid(cls, grid: GridSpec, **kwargs: float) -> MapTiling:
+        """The lattice of ``grid``'s tiles (``kwargs``: stride_fraction, block_m, margin_m)."""
+        return cls(width_m=grid.tile_width_m, height_m=grid.tile_height_m, resolution_m=grid.resolution_m, **kwargs)
 
     def __post_init__(self) -> None:
         if not 0 < self.stride_fraction <= 1:

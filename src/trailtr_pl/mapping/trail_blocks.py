@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from trailtr_pl.data.dataset import SegmentIndex
 from trailtr_pl.data.raster import Segments, segments_from_trails
+from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.format import derive_motion, iter_trails
 from trailtr_pl.mapping.tiling import (
     HASH_PAD_M,

@@ -11,6 +11,7 @@ from torch import Tensor
 from torchmetrics import Metric
 from torchmetrics.utilities import dim_zero_cat
 
+from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.metrics.functional import (
     all_pairs,
     average_precision,
@@ -66,7 +67,7 @@ class CenterlineAP(Metric):
     is_differentiable = False
 
     def __init__(self, thresholds: Sequence[float] = (0.5, 1.0, 1.5), num_sample_points: int = 100,
-                 directed: bool = True, use_mask: bool = False, mask_resolution: float = 0.3,
+                 directed: bool = True, use_mask: bool = False, mask_resolution: float = PAPER_GRID.resolution_m,
                  buffer_radius: float | None = 2.0, oracle: bool = False, **kwargs) -> None:
         super().__init__(**kwargs)
         thresholds = tuple(thresholds)

@@ -1,6 +1,6 @@
 """Multi-scale deformable attention (Deformable DETR), pure PyTorch via ``F.grid_sample``.
 
-Each query looks at ``num_points`` learned locations around its reference point on every feature level
+Each query looks at ``num_sampling_points`` learned locations around its reference point on every feature level
 and mixes the bilinearly sampled values with softmax weights predicted from the query. No CUDA kernel:
 the sampling is ``grid_sample`` per level, fast enough for the small TrailTR feature maps.
 
@@ -81,18 +81,18 @@ class MultiScaleDeformableAttention(nn.Module):
         d_model: query and value width.
         num_heads: attention heads; each has its own offsets and weights.
         num_levels: number of feature maps passed to ``forward``.
-        num_points: sampling points per head and level.
+        num_sampling_points: sampling points per head and level.
     """
 
     def __init__(
-        self, *, d_model: int = 256, num_heads: int = 8, num_levels: int = 3, num_points: int = 4
+        self, *, d_model: int = 256, num_heads: int = 8, num_levels: int = 3, num_sampling_points: int = 4
     ) -> None:
         super().__init__()
         if d_model % num_heads:
             raise ValueError(f"d_model {d_model} not divisible by num_heads {num_heads}")
-        self.num_heads, self.num_levels, self.num_points = num_heads, num_levels, num_points
-        self.sampling_offsets = nn.Linear(d_model, num_heads * num_levels * num_points * 2)
-        self.attention_weights = nn.Linear(d_model, num_heads * num_levels * num_points)
+        self.num_heads, self.num_levels, self.num_sampling_points = num_heads, num_levels, num_sampling_points
+        self.sampling_offsets = nn.Linear(d_model, num_heads * num_levels * num_sampling_points * 2)
+        self.attention_weights = nn.Linear(d_model, num_heads * num_levels * num_sampling_points)
         self.value_proj = nn.Linear(d_model, d_model)
         self.output_proj = nn.Linear(d_model, d_model)
         self.reset_parameters()
@@ -105,7 +105,7 @@ class MultiScaleDeformableAttention(nn.Module):
         angles = torch.arange(self.num_heads, dtype=torch.float32) * (2.0 * math.pi / self.num_heads)
         directions = torch.stack([angles.cos(), angles.sin()], dim=-1)
         directions = directions / directions.abs().max(dim=-1, keepdim=True).values  # onto the unit square
-        steps = torch.arange(1, self.num_points + 1, dtype=torch.float32)
+        steps = torch.arange(1, self.num_sampling_points + 1, dtype=torch.float32)
         bias = directions[:, None, None, :] * steps[None, None, :, None]  # (heads, 1, P, 2)
         with torch.no_grad():
             self.sampling_offsets.bias.copy_(bias.expand(-1, self.num_levels, -1, -1).reshape(-1))
@@ -121,7 +121,7 @@ class MultiScaleDeformableAttention(nn.Module):
         if len(features) != self.num_levels:
             raise ValueError(f"expected {self.num_levels} feature levels, got {len(features)}")
         B, Lq, _ = query.shape
-        heads, L, P = self.num_heads, self.num_levels, self.num_points
+        heads, L, P = self.num_heads, self.num_levels, self.num_sampling_points
         if frames is None:
             frames = stretched_frames(L, query.device)
         values = []

@@ -31,6 +31,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 from torchvision.ops import sigmoid_focal_loss
 
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.metrics.functional import chamfer_distance
 from trailtr_pl.model.headings import heading_bins
 from trailtr_pl.model.matcher import HungarianMatcher
@@ -40,7 +41,7 @@ class SetCriterion(nn.Module):
     """
     Args:
         matcher: assignment of queries to GT lines; default ``HungarianMatcher()`` (costs 2 focal, 5 L1).
-        tile_size: (width_m, height_m) of a tile, to measure edge directions in metres.
+        grid: the tile grid, whose tile size measures edge directions in metres (default: the paper's).
         weight_cls, weight_pts, weight_dir: loss weights (MapTRv2: 2, 5, 0.005).
         focal_alpha, focal_gamma: focal loss parameters.
         one2many_repeats: k, how often the GT is repeated for the one-to-many group.
@@ -57,7 +58,7 @@ class SetCriterion(nn.Module):
         self,
         *,
         matcher: HungarianMatcher | None = None,
-        tile_size: tuple[float, float] | list[float] = (60.0, 30.0),
+        grid: GridSpec = PAPER_GRID,
         weight_cls: float = 2.0,
         weight_pts: float = 5.0,
         weight_dir: float = 0.005,
@@ -72,7 +73,7 @@ class SetCriterion(nn.Module):
     ) -> None:
         super().__init__()
         self.matcher = matcher if matcher is not None else HungarianMatcher()
-        self.register_buffer("metres", torch.tensor([float(s) for s in tile_size]), persistent=False)
+        self.register_buffer("metres", torch.tensor(grid.metres_per_unit), persistent=False)
         self.weight_cls, self.weight_pts, self.weight_dir = weight_cls, weight_pts, weight_dir
         self.focal_alpha, self.focal_gamma = focal_alpha, focal_gamma
         self.one2many_repeats, self.one2many_weight = one2many_repeats, one2many_weight

@@ -44,13 +44,13 @@ class DecoderLayer(nn.Module):
         dim_feedforward: int = 512,
         dropout: float = 0.1,
         num_levels: int = 3,
-        num_points: int = 4,
+        num_sampling_points: int = 4,
     ) -> None:
         super().__init__()
         self.inter_attn = nn.MultiheadAttention(d_model, num_heads, dropout=dropout, batch_first=True)
         self.intra_attn = nn.MultiheadAttention(d_model, num_heads, dropout=dropout, batch_first=True)
         self.cross_attn = MultiScaleDeformableAttention(
-            d_model=d_model, num_heads=num_heads, num_levels=num_levels, num_points=num_points
+            d_model=d_model, num_heads=num_heads, num_levels=num_levels, num_sampling_points=num_sampling_points
         )
         self.ffn = nn.Sequential(
             nn.Linear(d_model, dim_feedforward),
@@ -117,7 +117,7 @@ class Decoder(nn.Module):
         dim_feedforward: int = 512,
         dropout: float = 0.1,
         num_levels: int = 3,
-        num_points: int = 4,
+        num_sampling_points: int = 4,
     ) -> None:
         super().__init__()
         self.layers = nn.ModuleList(
@@ -127,7 +127,7 @@ class Decoder(nn.Module):
                 dim_feedforward=dim_feedforward,
                 dropout=dropout,
                 num_levels=num_levels,
-                num_points=num_points,
+                num_sampling_points=num_sampling_points,
             )
             for _ in range(num_layers)
         )

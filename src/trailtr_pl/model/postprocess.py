@@ -1,4 +1,8 @@
-"""Inference-time clean-up of predicted centerlines: trail-support rescoring and Chamfer NMS.
+"""Post-processing of network outputs: lines in tile metres, trail-support rescoring, Chamfer NMS, ridge snapping.
+
+``predictions_in_metres`` turns the output dict of any centerline network (``TrailTR``,
+``RuleBasedExtractor``) into per-tile lines in tile metres and scores, as the metric, ``evaluate`` and
+map inference take them (DETR keeps its PostProcess next to the model in the same way).
 
 Rescoring: a line drawn where no trail drove, or against the traffic, has no evidence in the grid the
 network was given. ``trail_support`` reads the direction channels under each predicted point (the bin of
@@ -22,7 +26,26 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.model.headings import heading_bins, point_headings
+
+
+def predictions_in_metres(outputs: dict, grid: GridSpec) -> list[dict[str, Tensor]]:
+    """Model output dict -> one ``{"lines": (Q, m, 2) tile metres, "scores": (Q,)}`` per tile.
+
+    Without a score head every prediction scores 1: AP then ranks them in query order.
+    """
+    points = outputs["pred_points"]  # (B, Q, m, 2) normalised
+    scale = points.new_tensor(grid.metres_per_unit)
+    lines = points * scale - scale / 2
+    valid = outputs.get("valid")  # (B, Q) bool, from models that emit a varying number of lines
+    if "pred_logits" in outputs:
+        scores = outputs["pred_logits"].squeeze(-1).sigmoid()  # (B, Q)
+    else:
+        scores = points.new_ones(points.shape[:2])
+    if valid is None:
+        return [{"lines": lines[b], "scores": scores[b]} for b in range(points.shape[0])]
+    return [{"lines": lines[b][valid[b]], "scores": scores[b][valid[b]]} for b in range(points.shape[0])]
 
 
 def trail_support(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor) -> Tensor:

@@ -37,6 +37,7 @@ from torch import Tensor, nn
 from trailtr_pl.data.raster import cell_centres_x, cell_centres_y
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.geometry import polyline_length, resample_polylines
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.model.skeleton_trace import skeleton_paths
 
 _PADDING_LOGIT = -30.0  # score ~1e-13 for padded slots: finite, so no NaN through sigmoid or losses
@@ -51,8 +52,8 @@ _HEADING_LOOKAHEAD = 8
 class RuleSettings:
     """Parameters of ``extract_centerlines``; lengths in metres, densities in grid units."""
 
-    resolution_m: float = 0.3
-    num_points: int = 20
+    resolution_m: float  # the grid's cell size
+    num_points: int  # points per line, m (the grid's)
     density_threshold: float = 0.5
     min_length_m: float = 3.0
     merge_neighbour_bins: bool = True
@@ -270,9 +271,8 @@ class RuleBasedExtractor(nn.Module):
     log1p counts with ``normalise=log1p``).
 
     Args:
-        bins, speed_channel: grid layout (the speed channel, last, is ignored).
-        tile_width_m, tile_height_m, resolution_m: tile geometry, as in ``trailtr_pl.data.tiles.Tile``.
-        num_points: points per line, m.
+        grid: the tile grid (``GridSpec``): channel layout (bins, then the speed channel, which is
+            ignored), tile geometry and points per line m.
         density_threshold: minimum (neighbour-merged) density of a lane pixel.
         min_length_m: shorter lines are dropped.
         max_lines: Q; the best-scoring lines are kept.
@@ -281,16 +281,18 @@ class RuleBasedExtractor(nn.Module):
         score_scale: see ``RuleSettings`` and the module docstring.
     """
 
-    def __init__(self, *, bins: int, speed_channel: bool, tile_width_m: float = 60.0, tile_height_m: float = 30.0,
-                 resolution_m: float = 0.3, num_points: int = 20, density_threshold: float = 0.5,
+    def __init__(self, *, grid: GridSpec, density_threshold: float = 0.5,
                  min_length_m: float = 3.0, max_lines: int = 70, merge_neighbour_bins: bool = True,
                  max_hole_px: int = 16, spur_length_m: float = 1.5, smooth_window: int = 5,
                  cover_radius_m: float = 1.5, link_gap_m: float = 4.0, link_angle_deg: float | None = None,
                  score_scale: float = 2.0) -> None:
         super().__init__()
-        self.bins, self.speed_channel, self.max_lines = bins, speed_channel, max_lines
-        self.tile = Tile(0.0, 0.0, 0.0, tile_width_m, tile_height_m, resolution_m)
-        self.settings = RuleSettings(resolution_m=resolution_m, num_points=num_points,
+        if not isinstance(grid, GridSpec):
+            raise TypeError(f"grid must be a GridSpec, got {type(grid).__name__}")
+        self.grid = grid
+        self.bins, self.speed_channel, self.max_lines = grid.bins, grid.speed_channel, max_lines
+        self.tile = Tile.of_grid(grid)
+        self.settings = RuleSettings(resolution_m=grid.resolution_m, num_points=grid.num_points,
                                      density_threshold=density_threshold, min_length_m=min_length_m,
                                      merge_neighbour_bins=merge_neighbour_bins, max_hole_px=max_hole_px,
                                      spur_length_m=spur_length_m, smooth_window=smooth_window,

@@ -22,6 +22,7 @@ import math
 import torch
 from torch import Tensor, nn
 
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.model.attention import sampling_frames
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.decoder import Decoder, inverse_sigmoid
@@ -32,7 +33,9 @@ class TrailTR(nn.Module):
     """Query-based centerline detector on a trail grid.
 
     Args:
-        in_channels: grid channels C (direction bins + speed channel).
+        grid: the tile grid (``trailtr_pl.grid.GridSpec``): input channels C (direction bins + speed
+            channel), points per centerline m, and the tile size that NMS distances and headings are
+            measured in (metres per normalised unit).
         backbone: ``resnet18``, ``resnet34`` or ``resnet50``.
         backbone_weights: optional local ResNet state dict (nothing is downloaded).
         out_levels: ResNet stages fed to the decoder (3, 4, 5 = C3..C5).
@@ -40,7 +43,6 @@ class TrailTR(nn.Module):
         num_sampling_points: deformable-attention points per head and level.
         num_queries: one-to-one instance queries, the only ones used at inference.
         num_queries_one2many: extra instance queries used in training only (0 disables the branch).
-        num_points: points per centerline, m.
         score_head: predict one confidence logit per instance. Without it the output has no
             ``pred_logits`` and downstream scores are constant. Average precision needs a score: it sorts
             predictions from confident to unconfident and traces precision against recall along that order;
@@ -59,14 +61,12 @@ class TrailTR(nn.Module):
             and NMS; None keeps the decoder's points (the paper).
         ridge_rescore: with ridge snapping, also multiply each score by the fraction of the line's points
             that found a ridge (a line drawn across or beside the trails finds few).
-        direction_channels: how many leading grid channels are direction bins (for the support).
-        tile_size_m: (width, height) of a tile, to measure NMS distances and headings in metres.
     """
 
     def __init__(
         self,
         *,
-        in_channels: int,
+        grid: GridSpec,
         backbone: str = "resnet50",
         backbone_weights: str | None = None,
         out_levels: tuple[int, ...] | list[int] = (3, 4, 5),
@@ -78,7 +78,6 @@ class TrailTR(nn.Module):
         num_sampling_points: int = 4,
         num_queries: int = 70,
         num_queries_one2many: int = 300,
-        num_points: int = 20,
         score_head: bool = True,
         dense_head: bool = False,
         direction_bins: int = 8,
@@ -86,8 +85,6 @@ class TrailTR(nn.Module):
         support_scale: float | None = None,
         ridge_search_m: float | None = None,
         ridge_rescore: bool = False,
-        direction_channels: int | None = None,
-        tile_size_m: tuple[float, float] | list[float] = (60.0, 30.0),
     ) -> None:
         super().__init__()
         self.d_model = d_model
@@ -95,12 +92,15 @@ class TrailTR(nn.Module):
         self.support_scale = None if support_scale is None else float(support_scale)
         self.ridge_search_m = None if ridge_search_m is None else float(ridge_search_m)
         self.ridge_rescore = bool(ridge_rescore)
-        self.direction_channels = in_channels if direction_channels is None else int(direction_channels)
-        self.register_buffer("tile_metres", torch.tensor([float(v) for v in tile_size_m]), persistent=False)
+        if not isinstance(grid, GridSpec):
+            raise TypeError(f"grid must be a GridSpec, got {type(grid).__name__}")
+        self.grid = grid
+        self.direction_channels = grid.bins
+        self.register_buffer("tile_metres", torch.tensor(grid.metres_per_unit), persistent=False)
         self.num_queries, self.num_queries_one2many = num_queries, num_queries_one2many
         self.backbone = Backbone(
             name=backbone,
-            in_channels=in_channels,
+            in_channels=grid.channels,
             d_model=d_model,
             out_levels=out_levels,
             weights=backbone_weights,
@@ -112,10 +112,10 @@ class TrailTR(nn.Module):
             dim_feedforward=dim_feedforward,
             dropout=dropout,
             num_levels=len(out_levels),
-            num_points=num_sampling_points,
+            num_sampling_points=num_sampling_points,
         )
         self.instance_embed = nn.Embedding(num_queries + num_queries_one2many, 2 * d_model)
-        self.point_embed = nn.Embedding(num_points, 2 * d_model)
+        self.point_embed = nn.Embedding(grid.num_points, 2 * d_model)
         self.reference_points = nn.Linear(d_model, 2)
         self.score_heads = None
         if score_head:
