@@ -99,11 +99,11 @@ def train(cfg: DictConfig) -> dict[str, float]:
     """Fit (and optionally test) the configured model; write ``metrics.json`` into the run folder."""
     start = time.perf_counter()
     check_train(cfg)
+    grid = grid_from_config(cfg)  # before anything is written or read: a bad grid value is one error line
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     L.seed_everything(cfg.seed, workers=True)
 
-    grid = grid_from_config(cfg)  # before any data is read: a bad grid value is one error line
     datamodule = build_datamodule(cfg, grid)
     module = build_module(cfg, grid)
     module.run_config = run_config(cfg)
