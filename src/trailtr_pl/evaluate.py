@@ -24,11 +24,11 @@ from tqdm import tqdm
 
 from trailtr_pl.checkpoint import inference_overrides, load_model
 from trailtr_pl.config import build_datamodule
+from trailtr_pl.dataset_cache import prepare_from_config
 from trailtr_pl.errors import DatasetConfigError
+from trailtr_pl.evaluation import batch_predictions, centerline_metric, format_results
 from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
-from trailtr_pl.model.postprocess import predictions_in_metres
-from trailtr_pl.prepare import prepare_from_config
 from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
 
@@ -36,21 +36,6 @@ def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, GridSpec]:
     """(network in eval mode, the GridSpec it expects) from ``ckpt``, or the configured rule-based model."""
     net, grid, _ = load_model(cfg, app="evaluate", require_ckpt=True)
     return net, grid
-
-
-def centerline_metric(grid: GridSpec) -> CenterlineAP:
-    """The metric ``evaluate`` reports: plain, directed, masked and oracle-ranked AP (mask cells of the
-    grid's resolution)."""
-    return CenterlineAP(directed=True, use_mask=True, mask_resolution=grid.resolution_m, oracle=True)
-
-
-def batch_predictions(net: nn.Module, batch: dict[str, Any], grid: GridSpec,
-                      device: torch.device) -> tuple[list[dict[str, torch.Tensor]], list[dict[str, torch.Tensor]]]:
-    """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them."""
-    preds = predictions_in_metres(net(batch["grid"].to(device)), grid)
-    targets = [{"lines": lines.to(device), "mask": mask.to(device)}
-               for lines, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
-    return preds, targets
 
 
 def tile_ap(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor]) -> float:
@@ -127,20 +112,6 @@ def check_ground_truth(results: dict[str, float], *, where: str) -> None:
     if with_gt < tiles / 2:
         print(f"warning: {where}: only {with_gt} of {tiles} tiles have a ground-truth lane; the AP describes "
               f"those few (are the trails on their lanes?)", file=sys.stderr)
-
-
-def format_results(results: dict[str, float], title: str) -> str:
-    rows = [("plain", ""), ("directed", "_directed"), ("masked", "_masked"), ("oracle", "_oracle")]
-    header = f"{'AP (%)':<10}{'mean':>8}{'@0.5':>8}{'@1.0':>8}{'@1.5':>8}"
-    lines = [title, header]
-    for name, suffix in rows:
-        if f"AP{suffix}" not in results:
-            continue
-        values = [results[f"AP{suffix}"]] + [results[f"AP{suffix}@{t}"] for t in ("0.5", "1.0", "1.5")]
-        lines.append(f"{name:<10}" + "".join(f"{100 * v:>8.1f}" for v in values))
-    gt_tiles = f" in {int(results['tiles_with_gt'])} of {int(results['tiles'])} tiles" if "tiles_with_gt" in results else ""
-    lines.append(f"GT lines {int(results['num_gt'])}{gt_tiles}, predictions {int(results['num_pred'])}")
-    return "\n".join(lines)
 
 
 def write_examples(ranked: list[tuple[float, dict[str, Any]]], count: int, folder: Path,

@@ -82,8 +82,8 @@ def run(cfg: Any) -> list[dict[str, Any]]:
         summary = merge_regions([Path(p) for p in cfg.merge], Path(cfg.out), settings=model.settings)
         print(json.dumps(summary, indent=1))
         return [summary]
+    from trailtr_pl.dataset_cache import prepare_from_config
     from trailtr_pl.mapping.trail_blocks import bucket_segments
-    from trailtr_pl.prepare import prepare_from_config
 
     folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
     summaries = []
@@ -172,7 +172,7 @@ def run_on_devices(cfg: Any) -> list[dict[str, Any]]:
     from lightning.fabric import Fabric
 
     from trailtr_pl.config import run_config
-    from trailtr_pl.prepare import prepare_from_config
+    from trailtr_pl.dataset_cache import prepare_from_config
 
     if cfg.region:
         raise ConfigError(f"region={cfg.region}: devices > 1 splits the area into regions itself; leave region unset")
@@ -189,9 +189,9 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
 
     from omegaconf import OmegaConf
 
+    from trailtr_pl.dataset_cache import prepare_from_config
     from trailtr_pl.mapping.store import write_json
     from trailtr_pl.mapping.trail_blocks import TrailBlocks, bucket_segments
-    from trailtr_pl.prepare import prepare_from_config
 
     started = time.perf_counter()
     cfg = OmegaConf.create(config)

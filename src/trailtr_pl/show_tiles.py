@@ -91,7 +91,7 @@ def show_tiles(cfg: Any) -> list[Path]:
     from functools import partial
 
     from trailtr_pl.config import build_datamodule, grid_from_config
-    from trailtr_pl.prepare import prepare_from_config
+    from trailtr_pl.dataset_cache import prepare_from_config
     from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
     check_grid(cfg)

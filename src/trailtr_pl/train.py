@@ -25,10 +25,10 @@ from omegaconf import DictConfig
 from trailtr_pl.checkpoint import load_checkpoint
 from trailtr_pl.config import CONF_DIR, grid_from_config, instantiate_with_grid, run_config
 from trailtr_pl.config import build_datamodule as build_data
+from trailtr_pl.dataset_cache import prepare_from_config
 from trailtr_pl.errors import RunInterrupted
 from trailtr_pl.grid import GridSpec
 from trailtr_pl.interrupt import stop_on_signals, stop_requested
-from trailtr_pl.prepare import prepare_from_config
 from trailtr_pl.settings import check_train
 
 

@@ -30,9 +30,9 @@ from omegaconf import DictConfig, OmegaConf
 from trailtr_pl.config import build_datamodule, grid_from_config, instantiate_with_grid
 from trailtr_pl.data.collate import collate_tiles
 from trailtr_pl.data.dataset import GridTileDataset
-from trailtr_pl.evaluate import batch_predictions, centerline_metric, format_results
+from trailtr_pl.dataset_cache import prepare_from_config
+from trailtr_pl.evaluation import batch_predictions, centerline_metric, format_results
 from trailtr_pl.model.rule_based import RuleBasedExtractor
-from trailtr_pl.prepare import prepare_from_config
 
 GRID_SIGMA = "sigma"  # the one search key that is not an extractor argument
 REPORTED = ("AP", "AP@0.5", "AP@1.0", "AP@1.5", "AP_directed")
