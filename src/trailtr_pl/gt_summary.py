@@ -21,6 +21,7 @@ from trailtr_pl.data.targets import LaneGraph, tile_targets
 from trailtr_pl.data.tiles import grid_tiles, points_bounds
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.format import find_datasets, read_dataset
+from trailtr_pl.grid import PAPER_GRID
 
 HISTOGRAM_EDGES = (0, 1, 2, 5, 10, 20, 50, 100, 200)
 
@@ -43,7 +44,7 @@ def summarise_dataset(
     min_support_fraction: float = 0.5,
     yaw_tolerance_deg: float = 30.0,
     max_paths: int = 200,
-    num_points: int = 20,
+    num_points: int = PAPER_GRID.num_points,
 ) -> DatasetSummary:
     """Support-filter the lanes of one dataset folder and count GT paths on its tile grid.
 

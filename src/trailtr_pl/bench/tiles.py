@@ -26,7 +26,7 @@ from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.synthetic import road_grid_dataset
 
 
-def loop_rasterise(segments: Segments, tile: Tile, *, bins: int = 6, sigma: float = 1.0,
+def loop_rasterise(segments: Segments, tile: Tile, *, bins: int = PAPER_GRID.bins, sigma: float = PAPER_GRID.sigma,
                    min_speed_mps: float = 1.0) -> np.ndarray:
     """The straightforward rasteriser: for each segment, test every cell centre of the grid."""
     height, width = tile.shape

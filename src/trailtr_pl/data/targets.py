@@ -19,6 +19,7 @@ import numpy as np
 from trailtr_pl.data.paths import enumerate_paths
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.geometry import clip_polylines_to_rect, resample_polylines
+from trailtr_pl.grid import PAPER_GRID
 
 if TYPE_CHECKING:
     from trailtr_pl.format import Lane
@@ -88,7 +89,7 @@ def tile_targets(
     graph: LaneGraph,
     tile: Tile,
     *,
-    num_points: int = 20,
+    num_points: int = PAPER_GRID.num_points,
     max_paths: int = 200,
     min_path_length_m: float = 1.0,
     count_limit: int = 1000,
