@@ -3,8 +3,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import LineString, box
+from shapely.geometry import LineString
 
+from helpers import reference_clip
 from trailtr_pl.geometry import (
     clip_polylines_to_rect,
     cumulative_length,
@@ -93,26 +94,6 @@ def test_sample_polylines_weights_and_headings():
     np.testing.assert_allclose(s.heading[s.owner == 1], -np.pi / 2)
 
 
-def _reference_clip(p: np.ndarray, rect) -> list[np.ndarray]:
-    """Clip segment by segment with shapely, chaining parts that meet at an inside vertex."""
-    pieces: list[list[np.ndarray]] = []
-    chained = False
-    for a, b in zip(p[:-1], p[1:], strict=True):
-        part = LineString([a, b]).intersection(box(*rect))
-        if not isinstance(part, LineString) or part.length == 0:
-            chained = False
-            continue
-        xy = np.asarray(part.coords)
-        if np.dot(xy[-1] - xy[0], b - a) < 0:  # shapely may return the part reversed
-            xy = xy[::-1]
-        if chained and np.allclose(xy[0], a):
-            pieces[-1].append(xy[1])
-        else:
-            pieces.append([xy[0], xy[1]])
-        chained = np.allclose(xy[1], b)
-    return [np.array(q) for q in pieces]
-
-
 def test_clip_matches_shapely_on_random_polylines():
     rng = np.random.default_rng(2)
     rect = (-10.0, -5.0, 10.0, 5.0)
@@ -123,7 +104,7 @@ def test_clip_matches_shapely_on_random_polylines():
     clipped = clip_polylines_to_rect(polys, xmin=rect[0], ymin=rect[1], xmax=rect[2], ymax=rect[3])
     for i, p in enumerate(polys):
         ours = [q for q, o in zip(clipped.points, clipped.owner, strict=True) if o == i]
-        ref = _reference_clip(p, rect)
+        ref = reference_clip(p, rect)
         assert len(ours) == len(ref)
         for q, r in zip(ours, ref, strict=True):
             np.testing.assert_allclose(q, r, atol=1e-9)

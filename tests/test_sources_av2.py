@@ -8,13 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fixtures_lane_checks import (
-    REAL_DATA,
-    inside_drivable_area,
-    lanes_km,
-    successor_gap_share,
-    yaw_matched_share,
-)
+from fixtures_lane_checks import REAL_DATA, inside_drivable_area, lanes_km
+from helpers import assert_successor_endpoints_coincide, assert_trails_follow_lanes
 from trailtr_pl.format import find_datasets, read_dataset
 from trailtr_pl.sources.av2 import AV2Source
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError
@@ -41,26 +36,23 @@ def test_every_log_and_scenario_converts(built):
               f"{lanes_km(dataset.lanes):.2f} km of lanes")
 
 
+def _mapped_trails(dataset):
+    if not dataset.meta.source.startswith("trailtr_pl.sources.av2_forecasting"):
+        return dataset.trails
+    # A forecasting map is cropped around the focal track: vehicles beyond it have no lanes at all
+    # (the sample's share over every point is 0.65), so measure inside its drivable areas.
+    archive = next(AV2_ROOT.glob(f"{dataset.meta.name}/log_map_archive_*.json"))
+    return dataset.trails[inside_drivable_area(dataset.trails, archive, origin=dataset.meta.origin)]
+
+
 @needs_real
 def test_moving_vehicles_follow_lanes_in_their_direction(built):
-    for dataset in built:
-        trails = dataset.trails
-        if dataset.meta.source.startswith("trailtr_pl.sources.av2_forecasting"):
-            # A forecasting map is cropped around the focal track: vehicles beyond it have no lanes at all
-            # (the sample's share over every point is 0.65), so measure inside its drivable areas.
-            archive = next(AV2_ROOT.glob(f"{dataset.meta.name}/log_map_archive_*.json"))
-            trails = trails[inside_drivable_area(trails, archive, origin=dataset.meta.origin)]
-        share = yaw_matched_share(trails, dataset.lanes)
-        print(f"{dataset.meta.name}: yaw-matched support share {share:.3f}")
-        assert share >= 0.70, dataset.meta.name
+    assert_trails_follow_lanes(built, min_share=0.70, trails_of=_mapped_trails)
 
 
 @needs_real
 def test_successor_endpoints_coincide(built):
-    for dataset in built:
-        share, links = successor_gap_share(dataset.lanes, tol_m=0.1)
-        print(f"{dataset.meta.name}: {share:.3f} of {links} successor links within 0.1 m")
-        assert links > 0 and share >= 0.95, dataset.meta.name
+    assert_successor_endpoints_coincide(built, min_share=0.95, links_required=True)
 
 
 @needs_real

@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from fixtures_lane_checks import REAL_DATA, lanes_km, successor_gap_share, yaw_matched_share
+from fixtures_lane_checks import REAL_DATA, lanes_km
+from helpers import assert_successor_endpoints_coincide, assert_trails_follow_lanes
 from trailtr_pl.format import find_datasets, read_dataset
 from trailtr_pl.sources.commonroad import CommonRoadSource, convert_commonroad_scenario
 from trailtr_pl.sources.errors import RawDataError, RawDataNotFoundError
@@ -37,18 +38,12 @@ def test_all_scenarios_convert_without_ego(built):
 
 @needs_real
 def test_moving_vehicles_follow_lanes_in_their_direction(built):
-    for dataset in built:
-        share = yaw_matched_share(dataset.trails, dataset.lanes)
-        print(f"{dataset.meta.name}: yaw-matched support share {share:.3f}")
-        assert share >= 0.70, dataset.meta.name
+    assert_trails_follow_lanes(built, min_share=0.70)
 
 
 @needs_real
 def test_successor_endpoints_coincide(built):
-    for dataset in built:
-        share, links = successor_gap_share(dataset.lanes, tol_m=0.1)
-        print(f"{dataset.meta.name}: {share:.3f} of {links} successor links within 0.1 m")
-        assert links == 0 or share >= 0.9, dataset.meta.name
+    assert_successor_endpoints_coincide(built, min_share=0.9, links_required=False)
 
 
 @needs_real

@@ -6,8 +6,9 @@ import time
 import networkx as nx
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Point, box
+from shapely.geometry import LineString, Point
 
+from helpers import reference_clip
 from trailtr_pl.data.targets import LaneGraph, tile_targets
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.format import Lane
@@ -137,26 +138,6 @@ def test_rotated_tile_points_inside_and_in_tile_frame():
 # ---- slow reference: shapely clipping, networkx paths, walking resampler ----
 
 
-def _ref_clip(p: np.ndarray, half_w: float, half_h: float) -> list[np.ndarray]:
-    rect = box(-half_w, -half_h, half_w, half_h)
-    pieces: list[list[np.ndarray]] = []
-    chained = False
-    for a, b in zip(p[:-1], p[1:], strict=True):
-        part = LineString([a, b]).intersection(rect)
-        if not isinstance(part, LineString) or part.length == 0:
-            chained = False
-            continue
-        xy = np.asarray(part.coords)
-        if np.dot(xy[-1] - xy[0], b - a) < 0:
-            xy = xy[::-1]
-        if chained and np.allclose(xy[0], a):
-            pieces[-1].append(xy[1])
-        else:
-            pieces.append([xy[0], xy[1]])
-        chained = np.allclose(xy[1], b)
-    return [np.array(q) for q in pieces]
-
-
 def _ref_resample(p: np.ndarray, m: int) -> np.ndarray:
     total = LineString(p).length
     return np.array([LineString(p).interpolate(s).coords[0] for s in np.linspace(0, total, m)])
@@ -173,7 +154,7 @@ def _reference_targets(lanes, tile: Tile, m: int) -> list[np.ndarray]:
                 for x, y in lane.points
             ]
         )
-        for q in _ref_clip(local, tile.width_m / 2, tile.height_m / 2):
+        for q in reference_clip(local, (-tile.width_m / 2, -tile.height_m / 2, tile.width_m / 2, tile.height_m / 2)):
             pieces.append((lane, q, np.allclose(q[0], local[0]), np.allclose(q[-1], local[-1])))
             g.add_node(len(pieces) - 1)
     for i, (la, _, _, end_a) in enumerate(pieces):
