@@ -79,6 +79,9 @@ def check_grid(cfg: Any) -> None:
     number(cfg, "data.min_speed_mps", minimum=0.0)
     number(cfg, "data.min_footprint_m", minimum=0.0, strict=True, allow_none=True)
     integer(cfg, "data.num_points", minimum=2)
+    from trailtr_pl.config import grid_from_config
+
+    grid_from_config(cfg)  # and every other GridSpec field (data.speed_scale_mps, ...), validated by the GridSpec
 
 
 def check_loader(cfg: Any) -> None:

@@ -51,7 +51,7 @@ def main(argv: list[str]) -> None:
     batch = cfg.data.batch_size
     print(f"{args.experiment} {' '.join(overrides)}: model {cfg.model.net.backbone}, d={cfg.model.net.d_model}, "
           f"{cfg.model.net.num_layers} layers; batch {batch}, grid {datamodule.in_channels} x "
-          f"{int(cfg.data.tile_height_m / cfg.data.resolution_m)} x {int(cfg.data.tile_width_m / cfg.data.resolution_m)}, "
+          f"{datamodule.grid.shape[0]} x {datamodule.grid.shape[1]}, "
           f"{cfg.data.num_workers} workers")
     if step_total and wait_total is not None:
         print(f"  {args.steps * batch / (step_total + wait_total):.2f} samples/s over {args.steps} steps "
