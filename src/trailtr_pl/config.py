@@ -23,11 +23,6 @@ def project_root() -> str:
     return str(root if (root / "conf").is_dir() else Path.cwd())
 
 
-def model_in_channels(bins: int, speed_channel: bool) -> int:
-    """Grid channels: one per direction bin, plus the mean-speed channel when it is on."""
-    return int(bins) + int(bool(speed_channel))
-
-
 def first_not_null(*values: Any) -> Any:
     """The first value that is not None (``data.sigma``: ``model.grid_sigma`` if the model sets one, else ``sigma``)."""
     return next((value for value in values if value is not None), None)
@@ -43,7 +38,7 @@ def grid_sigma_note(cfg: Any) -> str | None:
 
 
 # The user-facing key of each GridSpec field, for error messages.
-GRID_KEYS = {"bins": "bins", "speed_channel": "speed_channel", "sigma": "sigma"}
+GRID_CONFIG_KEYS = {"bins": "bins", "speed_channel": "speed_channel", "sigma": "sigma"}
 
 
 def grid_from_config(cfg: Any) -> Any:
@@ -52,7 +47,7 @@ def grid_from_config(cfg: Any) -> Any:
 
     node = cfg.get("grid") if "grid" in cfg else None
     values = node if node is not None else cfg.data
-    keys = {f: GRID_KEYS.get(f, f"data.{f}") for f in GRID_FIELDS}
+    keys = {f: GRID_CONFIG_KEYS.get(f, f"data.{f}") for f in GRID_FIELDS}
     return GridSpec.from_mapping({k: values[k] for k in GRID_FIELDS if k in values}, keys=keys)
 
 
@@ -92,7 +87,7 @@ def run_name(overrides: str, max_length: int = 96) -> str:
 
 def register_resolvers() -> None:
     """Idempotent: Hydra entry points and tests may call it more than once."""
-    for name, fn in (("trailtr_root", project_root), ("in_channels", model_in_channels),
+    for name, fn in (("trailtr_root", project_root),
                      ("run_name", run_name), ("first_not_null", first_not_null)):
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)

@@ -19,7 +19,6 @@ from typing import Any
 
 import torch
 from omegaconf import DictConfig, OmegaConf
-from torch import nn
 from tqdm import tqdm
 
 from trailtr_pl.checkpoint import inference_overrides, load_model
@@ -27,15 +26,8 @@ from trailtr_pl.config import build_datamodule
 from trailtr_pl.dataset_cache import prepare_from_config
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.evaluation import batch_predictions, centerline_metric, format_results
-from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
 from trailtr_pl.settings import check_grid, check_loader, check_split, integer
-
-
-def load_evaluated_net(cfg: DictConfig) -> tuple[nn.Module, GridSpec]:
-    """(network in eval mode, the GridSpec it expects) from ``ckpt``, or the configured rule-based model."""
-    net, grid, _ = load_model(cfg, app="evaluate", require_ckpt=True)
-    return net, grid
 
 
 def tile_ap(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor]) -> float:
@@ -54,7 +46,8 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
     integer(cfg, "max_tiles", minimum=1, allow_none=True)
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    net, grid = load_evaluated_net(cfg)  # the checkpoint's grid wins over the current config's
+    # From ckpt (its grid wins over the current config's), or the configured rule-based model.
+    net, grid, _ = load_model(cfg, app="evaluate", require_ckpt=True)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     net.to(device)
 
