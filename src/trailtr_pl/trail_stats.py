@@ -58,8 +58,9 @@ from scipy.spatial import cKDTree
 from trailtr_pl.geometry import point_segment_distance, sample_polylines, wrap_angle
 
 if TYPE_CHECKING:
-    from trailtr_pl.data.dataset import TargetSettings, TileSize
+    from trailtr_pl.data.dataset import TargetSettings
     from trailtr_pl.format import TrailDataset
+    from trailtr_pl.grid import GridSpec
 
 # name -> (label, unit, level, kind): kind "values" (a distribution of magnitudes), "signed" (a distribution
 # around 0: compared by difference, not ratio) or "share" (0/1 per item, summarised by its mean).
@@ -387,15 +388,17 @@ def _even(count: int, limit: int | None) -> np.ndarray:
 
 
 def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSettings(),
-                    tile_size: TileSize | None = None, targets: TargetSettings | None = None,
+                    grid: GridSpec | None = None, targets: TargetSettings | None = None,
                     progress: bool = False) -> DatasetValues:
     """Every statistic of ``STATISTICS`` for one dataset read with ``read_dataset(path, derive=False)``
-    (stored yaw/speed, NaN where unknown); lane-based ones only when it has lanes."""
-    from trailtr_pl.data.dataset import GridTileDataset, TargetSettings, TileSize, prepare_trails
+    (stored yaw/speed, NaN where unknown); lane-based ones only when it has lanes. ``grid``: the tiles and
+    points per GT line (default: the paper grid)."""
+    from trailtr_pl.data.dataset import GridTileDataset, TargetSettings, prepare_trails
     from trailtr_pl.data.targets import tile_targets
     from trailtr_pl.format import derive_motion
+    from trailtr_pl.grid import PAPER_GRID
 
-    tile_size = tile_size or TileSize()
+    grid = grid or PAPER_GRID
     targets = targets or TargetSettings()
     out = DatasetValues(dataset.meta.name)
     trails = dataset.trails
@@ -446,10 +449,10 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
     except ValueError as error:  # no moving segment at all: nothing to tile
         out.notes.append(f"{dataset.path}: no tiles ({error})")
         return out
-    tiles = [tile for _, tile in GridTileDataset([prepared], tile_size=tile_size, targets=targets).tiles]
+    tiles = [tile for _, tile in GridTileDataset([prepared], grid=grid, targets=targets).tiles]
     tiles = [tiles[i] for i in _even(len(tiles), settings.max_tiles)]
     centres = np.array([[tile.cx, tile.cy] for tile in tiles]).reshape(-1, 2)
-    width, height = tile_size.width_m, tile_size.height_m
+    width, height = grid.tile_size_m
     lane_m = lane_length_per_tile(polylines, centres, width, height)
     # Trail amount as the trail grid sees it: rows moving at >= data.min_speed_mps (parked cars are not
     # rasterised), and the steps they start (<= MAX_STEP_M: longer ones are tracking gaps, as in prepare_trails).
@@ -467,7 +470,7 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
         from tqdm import tqdm
 
         iterator = tqdm(tiles, desc=f"GT lines {dataset.meta.name}", unit="tile", leave=False)
-    gt = np.array([len(tile_targets(prepared.graph, tile, num_points=targets.num_points,
+    gt = np.array([len(tile_targets(prepared.graph, tile, num_points=grid.num_points,
                                     max_paths=targets.max_paths).points) for tile in iterator], dtype=np.float64)
     out.values["gt_lines_per_tile"] = gt
     out.values["tile_has_gt"] = (gt > 0).astype(np.float64)
@@ -641,14 +644,14 @@ def report_record(datasets: Sequence[DatasetValues], rows: Sequence[Mapping[str,
 # Entry point
 # ---------------------------------------------------------------------------------------------------
 
-def _measure_split(label: str, folders: Sequence[Path], settings: StatsSettings, tile_size: TileSize,
+def _measure_split(label: str, folders: Sequence[Path], settings: StatsSettings, grid: GridSpec,
                    targets: TargetSettings) -> DatasetValues:
     from trailtr_pl.format import read_dataset
 
     parts = []
     for k, folder in enumerate(folders, 1):
         began = time.perf_counter()
-        part = measure_dataset(read_dataset(folder, derive=False), settings=settings, tile_size=tile_size,
+        part = measure_dataset(read_dataset(folder, derive=False), settings=settings, grid=grid,
                                targets=targets, progress=True)
         parts.append(part)
         c = part.counts
@@ -699,10 +702,9 @@ def settings_from_config(cfg: Any) -> StatsSettings:
 
 def trail_stats(cfg: Any) -> dict[str, Any]:
     """Entry point: measure ``dataset``/``split`` (and ``compare``/``compare_split``), print, write the report."""
-    from hydra.utils import instantiate
-
     from trailtr_pl.atomic import atomic_directory
-    from trailtr_pl.prepare import prepare_dataset, prepare_from_config
+    from trailtr_pl.config import build_datamodule, grid_from_config
+    from trailtr_pl.dataset_cache import prepare_dataset, prepare_from_config
     from trailtr_pl.settings import check_grid, check_split
 
     began = time.perf_counter()
@@ -712,15 +714,15 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
     other = _resolved(cfg, "compare") if cfg.get("compare") is not None else None
     compare_split = _check_compare_split(cfg) if other is not None else None
     settings = settings_from_config(cfg)
-    datamodule = instantiate(cfg.data)  # only for its tile and target settings: the ones training uses
-    tile_size, targets = datamodule.tile_size, datamodule.targets
+    grid = grid_from_config(cfg)
+    targets = build_datamodule(cfg, grid).targets  # only for its target settings: the ones training uses
 
     datasets = [_measure_split(f"{cfg.dataset.name}/{split}", prepare_from_config(cfg, only=[split])[split],
-                               settings, tile_size, targets)]
+                               settings, grid, targets)]
     if other is not None:
         folders = prepare_dataset(name=other["name"], splits=other.get("splits") or {}, cache_dir=cfg.paths.cache_dir,
                                   only=[compare_split], rebuild=bool(cfg.get("rebuild", False)))[compare_split]
-        datasets.append(_measure_split(f"{other['name']}/{compare_split}", folders, settings, tile_size, targets))
+        datasets.append(_measure_split(f"{other['name']}/{compare_split}", folders, settings, grid, targets))
 
     rows = compare_statistics(datasets[0].values, datasets[1].values) if len(datasets) == 2 else None
     if rows is None:
@@ -734,14 +736,14 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
     target = output_dir / "trail_stats"
     meta = {"dataset": cfg.dataset.name, "split": split, "compare": None if compare_split is None else
             cfg.compare.name, "compare_split": compare_split,
-            "tile": {"width_m": tile_size.width_m, "height_m": tile_size.height_m},
+            "tile": {"width_m": grid.tile_width_m, "height_m": grid.tile_height_m},
             "wall_seconds": round(time.perf_counter() - began, 1)}
     record = report_record(datasets, rows, settings, meta)
     title = " vs ".join(d.name for d in datasets)
     with atomic_directory(target, replace=True) as staging:
         (staging / "trail_stats.json").write_text(json.dumps(record, indent=2, allow_nan=False) + "\n")
         (staging / "trail_stats.md").write_text(f"# Trail statistics: {title}\n\n{text}\n\n"
-                                                f"Tiles {tile_size.width_m:g} m x {tile_size.height_m:g} m; "
+                                                f"Tiles {grid.tile_width_m:g} m x {grid.tile_height_m:g} m; "
                                                 f"settings: {record['settings']}\n")
         plot_overview(datasets, staging / "overview.png")
         plot_lateral(datasets, staging / "lateral_offset.png", settings.max_offset_m)
