@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from trailtr_pl.data.raster import bin_upper_edges  # noqa: E402
+from trailtr_pl.grid import PAPER_GRID  # noqa: E402
 from trailtr_pl.visualise import draw_lines  # noqa: E402
 
 
@@ -27,7 +28,7 @@ def _bin_label(j: int, bins: int) -> str:
     return f"bin {j}: ({lower:.0f}°, {upper[j]:.0f}°]"
 
 
-def render_tile(sample: dict[str, Any], *, bins: int, speed_channel: bool = True, resolution_m: float = 0.3,
+def render_tile(sample: dict[str, Any], *, bins: int, speed_channel: bool = True, resolution_m: float = PAPER_GRID.resolution_m,
                 title: str | None = None) -> Figure:
     """Figure of one sample dict (``trailtr_pl.data.dataset``): density + GT, direction channels, speed."""
     grid = np.asarray(sample["grid"], dtype=np.float32)
@@ -90,16 +91,16 @@ def show_tiles(cfg: Any) -> list[Path]:
     """Entry-point glue: the DataModule of a composed config -> PNGs of ``cfg.n`` tiles of ``cfg.split``."""
     from functools import partial
 
-    from hydra.utils import instantiate
-
-    from trailtr_pl.prepare import prepare_from_config
+    from trailtr_pl.config import build_datamodule, grid_from_config
+    from trailtr_pl.dataset_cache import prepare_from_config
     from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
     check_grid(cfg)
     check_loader(cfg)
     check_split(cfg)
     integer(cfg, "n", minimum=1)
-    datamodule = instantiate(cfg.data, prepare_fn=partial(prepare_from_config, cfg))
+    grid = grid_from_config(cfg)
+    datamodule = build_datamodule(cfg, grid, prepare_fn=partial(prepare_from_config, cfg))
     datamodule.prepare_data()
     datamodule.setup("fit" if cfg.split in ("train", "val") else "test")
     dataset = datamodule.datasets[cfg.split]
@@ -108,8 +109,8 @@ def show_tiles(cfg: Any) -> list[Path]:
     else:  # spread the picks over the whole fixed grid rather than its first corner
         indices = np.linspace(0, len(dataset) - 1, min(cfg.n, len(dataset))).round().astype(int).tolist()
     out = Path(cfg.paths.output_dir) / "tiles"
-    written = write_tile_pngs(dataset, indices, out, bins=cfg.data.bins, speed_channel=cfg.data.speed_channel,
-                              resolution_m=cfg.data.resolution_m, prefix=cfg.split)
+    written = write_tile_pngs(dataset, indices, out, bins=grid.bins, speed_channel=grid.speed_channel,
+                              resolution_m=grid.resolution_m, prefix=cfg.split)
     print(f"[show_tiles] {len(written)} tiles of {cfg.dataset.name}/{cfg.split} written to {out}")
     return written
 

@@ -18,14 +18,15 @@ import numpy as np
 import torch
 from scipy.ndimage import gaussian_filter
 
-from trailtr_pl.data.dataset import GridTileDataset, RandomTileDataset, RasterSettings, prepare_trails
+from trailtr_pl.data.dataset import GridTileDataset, RandomTileDataset, prepare_trails
 from trailtr_pl.data.raster import Segments, rasterise, segment_yaw, yaw_bins
 from trailtr_pl.data.tiles import Tile, sample_tile
 from trailtr_pl.format import TrailDataset, read_dataset
+from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.synthetic import road_grid_dataset
 
 
-def loop_rasterise(segments: Segments, tile: Tile, *, bins: int = 6, sigma: float = 1.0,
+def loop_rasterise(segments: Segments, tile: Tile, *, bins: int = PAPER_GRID.bins, sigma: float = PAPER_GRID.sigma,
                    min_speed_mps: float = 1.0) -> np.ndarray:
     """The straightforward rasteriser: for each segment, test every cell centre of the grid."""
     height, width = tile.shape
@@ -88,10 +89,10 @@ def main(argv: list[str]) -> None:
           f"{len(source.segments)} moving segments; prepare (segments, index, support filter, lane graph) "
           f"{time.perf_counter() - start:.2f} s")
 
-    raster = RasterSettings(sigma=args.sigma)
+    grid = PAPER_GRID.replace(sigma=args.sigma)
     bare = replace(source, graph=None)
-    train = RandomTileDataset([bare], tiles_per_epoch=args.tiles, raster=raster)
-    val = GridTileDataset([bare], raster=raster)
+    train = RandomTileDataset([bare], grid=grid, tiles_per_epoch=args.tiles)
+    val = GridTileDataset([bare], grid=grid)
     for label, src in (("raster only", bare), ("raster + GT", source)):
         if src.graph is None and label != "raster only":
             continue
