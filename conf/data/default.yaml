@@ -28,6 +28,7 @@ speed_scale_mps: 1.0         # the speed channel is mean speed / this (1: m/s, a
 # Augmentation (training): random centre near lanes, rotation in [-pi, pi), a random share of the trails.
 augment: true
 keep_fraction: [0.3, 1.0]
+keep_fraction_scale: uniform # uniform | log (log-uniform in keep_fraction; see the block below)
 tiles_per_epoch: 2000
 val_stride_fraction: 1.0     # validation/test tiling stride, as a fraction of the tile size
 
@@ -38,6 +39,21 @@ support_min_speed_mps: 1.0
 min_kept_support_fraction: null  # augmented tiles: drop GT with less of its length in the kept trails' mask
 num_points: 20
 max_paths: 200
+
+# Domain randomisation of the augmented training tiles (issue 15, item 2; trailtr_pl.data.randomise).
+# Every switch is off here, so tiles are exactly those without it; conf/experiment/quickstart_dr.yaml
+# turns them on with ranges taken from the trail-statistics report (README). Besides the block below,
+# `keep_fraction_scale: log` with a wide `keep_fraction` spans the real trail densities. Validation and
+# test tiles are never randomised. The GT filter `min_kept_support_fraction` is computed on the kept
+# trails after they are moved.
+trail_randomisation:
+  lateral_offset_mean_m: 0.0   # mean of a per-trail constant sideways shift (m, + towards the kerb)
+  lateral_offset_std_m: 0.0    # its std (m)
+  wander_amplitude_m: [0.0, 0.0]     # per-trail amplitude of a slow sinusoidal sideways wander (uniform, m)
+  wander_wavelength_m: [30.0, 150.0] # its wavelength along the trail (log-uniform, m)
+  max_lateral_m: 3.0           # the shift (offset + wander) is clipped to +- this (m)
+  position_jitter_m: [0.0, 0.0]      # per-trail std of isotropic per-point position noise (uniform, m)
+  yaw_noise_deg: [0.0, 0.0]          # per-trail std of per-segment yaw noise (uniform, degrees)
 
 batch_size: 8
 num_workers: 4

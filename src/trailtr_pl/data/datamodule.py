@@ -9,7 +9,7 @@ be idempotent (a cache hit after the first build).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 import lightning as L
@@ -25,6 +25,7 @@ from trailtr_pl.data.dataset import (
     prepare_trails,
     sample_seed,
 )
+from trailtr_pl.data.randomise import KEEP_SCALES, TrailRandomisation
 from trailtr_pl.grid import GridSpec
 
 _STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
@@ -68,6 +69,8 @@ class TrailDataModule(L.LightningDataModule):
         prepare_fn: Callable[[], dict[str, list[Path]]] | None = None,
         augment: bool = True,
         keep_fraction: Sequence[float] = (0.3, 1.0),
+        keep_fraction_scale: str = "uniform",
+        trail_randomisation: Mapping[str, object] | TrailRandomisation | None = None,
         tiles_per_epoch: int = 2000,
         val_stride_fraction: float = 1.0,
         min_support_fraction: float = 0.5,
@@ -87,6 +90,11 @@ class TrailDataModule(L.LightningDataModule):
                 weight equally. Default: every dataset equally likely.
             augment: random rotated tiles with a random ``keep_fraction`` share of the trails; False
                 trains on the fixed grid tiles (shuffled per epoch), as validation sees them.
+            keep_fraction_scale: ``uniform`` or ``log`` (log-uniform in ``keep_fraction``: as many tiles
+                keep 5-10 % of their trails as keep 50-100 %, for a range [0.05, 1]).
+            trail_randomisation: the keys of ``randomise.TrailRandomisation`` (per-trail lateral offset and
+                wander, position jitter, yaw noise of the kept trails); None or all zero: off. Like
+                ``keep_fraction``, it applies to augmented training tiles only, never to validation/test.
             val_stride_fraction: stride of the validation/test tiling as a fraction of the tile size.
             speed_scale_mps: the speed channel is divided by this (1: m/s, the paper's channel).
             min_kept_support_fraction: augmented tiles drop GT lines with less than this share of their
@@ -109,6 +117,11 @@ class TrailDataModule(L.LightningDataModule):
                                       min_kept_support_fraction=min_kept_support_fraction)
         self.augment = augment
         self.keep_fraction = (float(keep_fraction[0]), float(keep_fraction[1]))
+        if keep_fraction_scale not in KEEP_SCALES:
+            raise ValueError(f"keep_fraction_scale must be one of {', '.join(KEEP_SCALES)}, got {keep_fraction_scale!r}")
+        self.keep_fraction_scale = keep_fraction_scale
+        self.trail_randomisation = TrailRandomisation.from_mapping(
+            dict(trail_randomisation) if isinstance(trail_randomisation, Mapping) else trail_randomisation)
         self.tiles_per_epoch = tiles_per_epoch
         self.val_stride_fraction = val_stride_fraction
         self.loader_args = dict(batch_size=batch_size, num_workers=num_workers, pin_memory=pin_memory,
@@ -155,7 +168,8 @@ class TrailDataModule(L.LightningDataModule):
         common = dict(grid=self.grid, targets=self.targets)
         if split == "train" and self.augment:
             return RandomTileDataset(sources, tiles_per_epoch=self.tiles_per_epoch, weights=weights,
-                                     keep_fraction=self.keep_fraction, seed=self.seed, **common)
+                                     keep_fraction=self.keep_fraction, keep_scale=self.keep_fraction_scale,
+                                     randomise=self.trail_randomisation, seed=self.seed, **common)
         stride = self.val_stride_fraction if split != "train" else 1.0
         return GridTileDataset(sources, stride_fraction=stride, seed=self.seed, **common)
 

@@ -9,7 +9,8 @@ of the lanes the trails support. Two torch datasets read prepared datasets:
 - ``RandomTileDataset`` (augmented training): ``tiles_per_epoch`` random tiles per epoch. Sample ``i``
   of epoch ``e`` draws everything (dataset by weight, centre, rotation, kept trails) from a generator
   seeded by ``(seed, e, i)`` alone, so a sample does not depend on the number of workers or on which
-  worker renders it.
+  worker renders it. Optional domain randomisation (``data.keep_fraction_scale``, ``data.trail_randomisation``: a log-uniform keep fraction,
+  per-trail lateral offset and wander, position jitter and yaw noise) draws from the same generator.
 
 Sample dict (one tile):
     grid (C, H, W) float32; mask (H, W) bool; tile_pose (3,) float64 [cx, cy, theta];
@@ -20,13 +21,21 @@ Sample dict (one tile):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from trailtr_pl.data.randomise import (
+    KEEP_SCALES,
+    TrailRandomisation,
+    TrailVertices,
+    randomise_segments,
+    sample_keep_fraction,
+    trail_vertices,
+)
 from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.data.tiles import SamplingArea, Tile, grid_tiles, points_bounds, sample_tile
@@ -60,11 +69,18 @@ class PreparedTrails:
     index: SegmentIndex
     area: SamplingArea  # where augmented tile centres fall
     graph: Any  # targets.LaneGraph of the supported lanes, or None without lanes
+    _vertices: TrailVertices | None = field(default=None, repr=False, compare=False)
 
     @property
     def trail_points(self) -> np.ndarray:
         """(S, 2) start points of the moving segments, the occupancy of the fixed tiling."""
         return self.segments.start
+
+    def vertices(self) -> TrailVertices:
+        """The segments' shared points (``randomise.trail_vertices``), computed on first use."""
+        if self._vertices is None:
+            self._vertices = trail_vertices(self.segments)
+        return self._vertices
 
 
 def prepare_trails(dataset: TrailDataset, *, min_speed_mps: float = 1.0, targets: TargetSettings = TargetSettings(),
@@ -104,17 +120,24 @@ def sample_seed(*keys: int) -> int:
 
 def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets: TargetSettings,
                   keep_fraction: float | None = None, rng: np.random.Generator | None = None,
-                  meta: dict[str, Any] | None = None) -> dict[str, Any]:
+                  randomise: TrailRandomisation | None = None, meta: dict[str, Any] | None = None) -> dict[str, Any]:
     """The sample dict of one tile (module docstring); ``keep_fraction`` keeps that share of the tile's
-    trails, whole trails chosen by ``rng``."""
-    nearby = source.index.query(tile)
-    segments = source.segments.take(nearby)
-    if keep_fraction is not None and len(segments):
+    trails, whole trails chosen by ``rng``; an active ``randomise`` then perturbs the kept trails (with
+    ``rng``, see ``randomise.randomise_segments``), and the segment query is padded by how far they can move."""
+    active = randomise is not None and randomise.active
+    nearby = source.index.query(tile, pad_m=randomise.reach_m) if active else source.index.query(tile)
+    if keep_fraction is not None and len(nearby):
         assert rng is not None, "keeping a random subset of trails needs an rng"
-        trails = np.unique(segments.trail)
+        trails = np.unique(source.segments.trail[nearby])
         count = max(1, int(round(keep_fraction * len(trails))))
         kept = rng.choice(trails, size=count, replace=False)
-        segments = segments.take(np.isin(segments.trail, kept))
+        nearby = nearby[np.isin(source.segments.trail[nearby], kept)]
+    if active:
+        assert rng is not None, "randomising trails needs an rng"
+        segments = randomise_segments(source.segments, source.vertices(), nearby, rng, randomise,
+                                      lefthand=source.lefthand)
+    else:
+        segments = source.segments.take(nearby)
     raster, mask = rasterise_with_mask(segments, tile, **asdict(RasterSettings.of_grid(grid)))
     points, points_norm, truncated = _targets(source, tile, targets, grid.num_points)
     if keep_fraction is not None and targets.min_kept_support_fraction is not None and len(points):
@@ -193,6 +216,10 @@ class GridTileDataset(Dataset):
 class RandomTileDataset(Dataset):
     """Augmented training tiles: random dataset (by weight), centre, rotation and subset of trails.
 
+    ``keep_scale``: the keep fraction is uniform in ``keep_fraction`` (``"uniform"``) or log-uniform
+    (``"log"``, many sparse tiles); ``randomise``: per-trail perturbations of the kept trails (off: None
+    or all zero). With both at their defaults the samples are those of the dataset without them.
+
     Indices ``>= tiles_per_epoch`` address later epochs (``EpochSampler`` yields ``epoch * n + i``), so
     worker processes that persist across epochs need no epoch update; ``set_epoch`` shifts plain
     ``0 .. n-1`` indexing instead.
@@ -200,7 +227,8 @@ class RandomTileDataset(Dataset):
 
     def __init__(self, sources: Sequence[PreparedTrails], *, grid: GridSpec, tiles_per_epoch: int,
                  weights: Sequence[float] | None = None, targets: TargetSettings = TargetSettings(),
-                 keep_fraction: tuple[float, float] = (0.3, 1.0), rotate: bool = True, seed: int = 0) -> None:
+                 keep_fraction: tuple[float, float] = (0.3, 1.0), keep_scale: str = "uniform",
+                 randomise: TrailRandomisation | None = None, rotate: bool = True, seed: int = 0) -> None:
         if not sources:
             raise ValueError("RandomTileDataset needs at least one dataset")
         self.sources = list(sources)
@@ -210,6 +238,13 @@ class RandomTileDataset(Dataset):
         lo, hi = keep_fraction
         if not 0 < lo <= hi <= 1:
             raise ValueError(f"keep_fraction must satisfy 0 < min <= max <= 1, got {keep_fraction}")
+        if keep_scale not in KEEP_SCALES:
+            raise ValueError(f"keep_scale must be one of {KEEP_SCALES}, got {keep_scale!r}")
+        self.keep_scale = keep_scale
+        self.randomise = randomise if randomise is not None and randomise.active else None
+        if self.randomise is not None:
+            for source in sources:
+                source.vertices()  # once here, not in every loader worker
         self.weights = weights / weights.sum()
         self.tiles_per_epoch = int(tiles_per_epoch)
         self.grid, self.targets = grid, targets
@@ -231,7 +266,7 @@ class RandomTileDataset(Dataset):
         source = self.sources[source_index]
         tile = sample_tile(rng, area=source.area, width_m=self.grid.tile_width_m, height_m=self.grid.tile_height_m,
                            resolution_m=self.grid.resolution_m, rotate=self.rotate)
-        keep = float(rng.uniform(*self.keep_fraction))
+        keep = sample_keep_fraction(rng, *self.keep_fraction, scale=self.keep_scale)
         meta = {"tile_index": item, "seed": seed, "epoch": epoch}
         return render_sample(source, tile, grid=self.grid, targets=self.targets, keep_fraction=keep, rng=rng,
-                             meta=meta)
+                             randomise=self.randomise, meta=meta)

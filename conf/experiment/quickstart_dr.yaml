@@ -1,0 +1,44 @@
+# @package _global_
+# The quickstart with domain randomisation of its training tiles (issue 15, item 2): sparser tiles and
+# per-trail lateral offset, wander, position jitter and yaw noise, with ranges from the trail-statistics
+# report (README, "Simulated training data against the real samples"; sim = sim_organic/train, AV2 and
+# CommonRoad = the shared real samples' val splits; medians, p5-p95 in brackets). Its effect on the
+# real-data AP has not been measured yet.
+#   python -m trailtr_pl.train experiment=quickstart_dr
+defaults:
+  - quickstart
+
+data:
+  # Trail amount: sim tiles are driven 2.28 (0.27-11.9) km per lane-km, AV2 0.49 (0.071-2.12), CommonRoad
+  # 0.69 (0.066-11.4). A log-uniform keep fraction in [0.05, 1] has median sqrt(0.05) = 0.22, taking the
+  # sim median to about 0.51 (AV2's 0.49), and reaches 0.05 x 0.27 = 0.014 at the sparse end, below the
+  # real p5 (0.07); the default uniform [0.3, 1] keeps at least 30 %.
+  keep_fraction: [0.05, 1.0]
+  keep_fraction_scale: log
+  trail_randomisation:
+    # Lateral offset on road lanes: sim +0.23 m (std 0.54), AV2 -0.26 m (std 0.93), CommonRoad +0.09 m;
+    # on junction connectors sim +0.18, AV2 -0.46, CommonRoad -0.35. -0.3 m moves the sim road-lane
+    # median (+0.23) to the middle of the two real ones (-0.26, +0.09 -> -0.08) and the connector
+    # median towards the real ones (+0.18 -> -0.12). One shift for both lane kinds: the tile does not
+    # know which lane a point is on.
+    lateral_offset_mean_m: -0.3
+    # Spread: AV2's std 0.93 m against sim's 0.54 m needs sqrt(0.93^2 - 0.54^2) = 0.76 m more. This std
+    # and the wander below (mean square 0.5^2 / 3 / 2 = 0.04 m^2) add sqrt(0.49 + 0.04) = 0.73 m.
+    lateral_offset_std_m: 0.7
+    wander_amplitude_m: [0.0, 0.5]
+    # Not from the report (it measures no along-trail correlation): slow against the 60 m tile, so a
+    # trail drifts across a tile rather than zig-zagging. A guess.
+    wander_wavelength_m: [30.0, 150.0]
+    # AV2's p5 is -1.93 m; beyond about 1.75 m (half a 3.5 m lane) a trail would sit in the next lane.
+    max_lateral_m: 2.0
+    # Heading of motion minus lane heading: sim -5.2..+5.7 deg (p5-p95), AV2 -10.5..+10.4, CommonRoad
+    # -3.2..+3.0 (sim_organic uses the ground_truth sensor: no position noise). A segment of length L
+    # with endpoint noise s turns by about sqrt(2) s / L; at the sim's median moving speed (7.95 m/s,
+    # 0.5 s sampling: L = 4 m) AV2's extra ~5.3 deg (std, from p95 / 1.645) needs s ~ 0.26 m rms, i.e.
+    # a per-trail std uniform in [0, 0.45] m. Back-of-envelope, not re-measured on the randomised tiles.
+    position_jitter_m: [0.0, 0.45]
+    # Recorded yaw minus heading of motion: sim -2.3..+2.0 deg (p5-p95, std ~1.3), AV2 -9.3..+5.3
+    # (std ~4.4), CommonRoad -0.8..+2.0. The extra sqrt(4.4^2 - 1.3^2) = 4.2 deg rms is a per-trail std
+    # uniform in [0, 7.3] deg; 7 here. (AV2's asymmetry is not modelled.) The trail grid takes
+    # directions from the displacement, so this reaches only segments that hardly move.
+    yaw_noise_deg: [0.0, 7.0]

@@ -1,0 +1,261 @@
+"""Domain randomisation of the trails an augmented training tile keeps (issue 15, item 2).
+
+The trail-statistics report (``trailtr_pl.trail_stats``, README) finds simulated trails denser, closer to
+a fixed side of the lane and less noisy than real ones. These pure functions perturb a tile's moving
+segments before rasterisation; ``RandomTileDataset`` calls them with the sample's generator, so a sample
+still depends only on (seed, epoch, index). Nothing here knows about configs or Lightning.
+
+- ``sample_keep_fraction``: the share of a tile's trails it keeps, uniform or log-uniform in a range.
+- ``TrailVertices`` / ``trail_vertices``: the points the segments of each trail share, their arc length
+  along the trail and their unit normal (to the right of the direction of travel), so that a point
+  moved for one segment moves identically for the next one and trails stay connected.
+- ``lateral_displacement``: a per-trail constant offset plus a slow sinusoidal wander along the arc
+  length, clipped to ``max_lateral_m``; positive towards the kerb (right in right-hand traffic, left
+  in left-hand traffic), the sign convention of the report.
+- ``randomise_segments``: draws per-trail parameters (offset, wander, position-jitter level, yaw-noise
+  level) and applies them to a subset of a dataset's segments.
+
+Only the segments' endpoints and yaw change; GT lanes never move, so the model learns the lane centre
+from trails that sit off it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from trailtr_pl.data.raster import Segments
+
+KEEP_SCALES = ("uniform", "log")
+
+
+def sample_keep_fraction(rng: np.random.Generator, low: float, high: float, scale: str = "uniform") -> float:
+    """One keep fraction in ``[low, high]``: uniform, or log-uniform (uniform in log space) for ``"log"``.
+
+    Both draw exactly one uniform number from ``rng``.
+    """
+    if scale == "uniform":
+        return float(rng.uniform(low, high))
+    if scale == "log":
+        return float(np.exp(rng.uniform(np.log(low), np.log(high))))
+    raise ValueError(f"keep fraction scale must be one of {KEEP_SCALES}, got {scale!r}")
+
+
+def _range(name: str, value: tuple[float, float] | list[float], minimum: float = 0.0,
+           strict: bool = False) -> tuple[float, float]:
+    if len(value) != 2:
+        raise ValueError(f"{name} must be [min, max], got {value!r}")
+    lo, hi = float(value[0]), float(value[1])
+    if not (lo > minimum if strict else lo >= minimum) or hi < lo:
+        raise ValueError(f"{name} must satisfy {minimum} {'<' if strict else '<='} min <= max, got {value!r}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class TrailRandomisation:
+    """Per-trail perturbations of the kept trails (all off by default).
+
+    lateral_offset_mean_m, lateral_offset_std_m: each trail is shifted sideways by a constant drawn from
+        a normal distribution (positive towards the kerb).
+    wander_amplitude_m: each trail also wanders sideways by ``A sin(2 pi s / L + phase)`` along its arc
+        length s, with A uniform in this range, L log-uniform in ``wander_wavelength_m`` and the phase
+        uniform.
+    max_lateral_m: the total sideways shift (offset + wander) is clipped to +- this.
+    position_jitter_m: each trail gets an isotropic Gaussian position noise of std uniform in this range,
+        drawn independently per point (a point shared by two segments moves once).
+    yaw_noise_deg: each trail gets a Gaussian noise on its recorded yaw of std uniform in this range
+        (degrees), drawn per segment. The trail grid takes directions from the displacement and uses the
+        yaw only for segments that hardly move, so this matters little to the grid; the jitter is what
+        widens the directions it sees.
+    """
+
+    lateral_offset_mean_m: float = 0.0
+    lateral_offset_std_m: float = 0.0
+    wander_amplitude_m: tuple[float, float] = (0.0, 0.0)
+    wander_wavelength_m: tuple[float, float] = (30.0, 150.0)
+    max_lateral_m: float = 3.0
+    position_jitter_m: tuple[float, float] = (0.0, 0.0)
+    yaw_noise_deg: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.lateral_offset_mean_m):
+            raise ValueError(f"lateral_offset_mean_m must be finite, got {self.lateral_offset_mean_m}")
+        if not self.lateral_offset_std_m >= 0:
+            raise ValueError(f"lateral_offset_std_m must be >= 0, got {self.lateral_offset_std_m}")
+        if not self.max_lateral_m > 0:
+            raise ValueError(f"max_lateral_m must be > 0, got {self.max_lateral_m}")
+        # Lists from a config become tuples, so the object stays hashable and comparable.
+        for name, strict in (("wander_amplitude_m", False), ("wander_wavelength_m", True),
+                             ("position_jitter_m", False), ("yaw_noise_deg", False)):
+            object.__setattr__(self, name, _range(name, getattr(self, name), strict=strict))
+
+    @classmethod
+    def from_mapping(cls, values: TrailRandomisation | dict | None) -> TrailRandomisation:
+        """From a config mapping (unknown keys are an error), an instance, or None (all off)."""
+        if values is None:
+            return cls()
+        if isinstance(values, cls):
+            return values
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown trail randomisation keys: {', '.join(sorted(unknown))}")
+        return cls(**values)
+
+    @property
+    def lateral(self) -> bool:
+        return self.lateral_offset_mean_m != 0 or self.lateral_offset_std_m > 0 or self.wander_amplitude_m[1] > 0
+
+    @property
+    def jitter(self) -> bool:
+        return self.position_jitter_m[1] > 0
+
+    @property
+    def yaw_noise(self) -> bool:
+        return self.yaw_noise_deg[1] > 0
+
+    @property
+    def active(self) -> bool:
+        return self.lateral or self.jitter or self.yaw_noise
+
+    @property
+    def reach_m(self) -> float:
+        """How far a point can move (4 std of the largest jitter): the padding of a tile's segment query."""
+        return (self.max_lateral_m if self.lateral else 0.0) + 4.0 * self.position_jitter_m[1]
+
+
+@dataclass(frozen=True)
+class TrailVertices:
+    """The points of a ``Segments``' trails: segment k runs from point ``start_id[k]`` to ``end_id[k]``.
+
+    Consecutive segments of one trail that share an endpoint (the usual case) share the point id; a
+    trail broken by dropped segments (slow or too long) starts a new point after the gap.
+    """
+
+    start_id: np.ndarray  # (S,) int64
+    end_id: np.ndarray  # (S,) int64
+    arc_m: np.ndarray  # (P,) float64 distance along the trail's kept segments from its first point
+    normal: np.ndarray  # (P, 2) float64 unit normal, to the right of the direction of travel
+
+
+def _unit(vectors: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    norm = np.hypot(vectors[:, 0], vectors[:, 1])
+    ok = norm > 1e-9
+    out = fallback.copy()
+    out[ok] = vectors[ok] / norm[ok, None]
+    return out
+
+
+def trail_vertices(segments: Segments) -> TrailVertices:
+    """The shared points of ``segments`` (in the order ``segments_from_trails`` writes them: by trail,
+    then time), with their arc lengths and normals.
+
+    A point's direction is the segment's; where two segments meet it is their bisector (the normalised
+    sum of both unit directions, the next segment's direction where they reverse). Segments that do
+    not move use their yaw as direction.
+    """
+    count = len(segments)
+    if count == 0:
+        empty = np.zeros(0, dtype=np.int64)
+        return TrailVertices(empty, empty.copy(), np.zeros(0), np.zeros((0, 2)))
+    yaw_dir = np.stack([np.cos(segments.yaw), np.sin(segments.yaw)], axis=1)
+    delta = segments.end - segments.start
+    direction = _unit(delta, yaw_dir)
+    length = np.hypot(delta[:, 0], delta[:, 1])
+    same_trail = np.zeros(count, dtype=bool)
+    same_trail[1:] = segments.trail[1:] == segments.trail[:-1]
+    joined = same_trail.copy()
+    joined[1:] &= np.all(segments.start[1:] == segments.end[:-1], axis=1)
+    # Every segment adds its end point, and its start point unless it continues the previous segment.
+    end_id = np.cumsum(1 + (~joined)) - 1
+    start_id = end_id - 1
+    points = int(end_id[-1]) + 1
+
+    # Arc length within the trail: the running sum of lengths, restarted at each trail's first segment.
+    total = np.cumsum(length)
+    before = total - length  # sum of all earlier segments' lengths
+    first = np.flatnonzero(~same_trail)
+    base = np.repeat(before[first], np.diff(np.append(first, count)))
+    arc_end = total - base
+    arc_start = np.concatenate([[0.0], arc_end[:-1]])
+    arc_start[~same_trail] = 0.0
+    arc = np.zeros(points)
+    arc[end_id] = arc_end
+    arc[start_id[~joined]] = arc_start[~joined]
+
+    tangent = np.zeros((points, 2))
+    tangent[end_id] = direction
+    tangent[start_id[~joined]] = direction[~joined]
+    inner = np.flatnonzero(joined)  # segment k continues k - 1 at point start_id[k]
+    bisector = _unit(direction[inner - 1] + direction[inner], direction[inner])
+    tangent[start_id[inner]] = bisector
+    normal = np.stack([tangent[:, 1], -tangent[:, 0]], axis=1)
+    return TrailVertices(start_id.astype(np.int64), end_id.astype(np.int64), arc, normal)
+
+
+def lateral_displacement(arc_m: np.ndarray, offset_m: np.ndarray, amplitude_m: np.ndarray, wavelength_m: np.ndarray,
+                         phase: np.ndarray, max_lateral_m: float) -> np.ndarray:
+    """(P,) sideways shift of points at arc length ``arc_m``: ``offset + amplitude sin(2 pi arc / wavelength
+    + phase)``, clipped to +- ``max_lateral_m``; the other arrays are the points' trails' parameters (P,)."""
+    shift = offset_m + amplitude_m * np.sin(2 * np.pi * arc_m / wavelength_m + phase)
+    return np.clip(shift, -max_lateral_m, max_lateral_m)
+
+
+@dataclass(frozen=True)
+class TrailParameters:
+    """Per-trail draws of ``sample_trail_parameters``, each (T,) for T trails."""
+
+    offset_m: np.ndarray
+    amplitude_m: np.ndarray
+    wavelength_m: np.ndarray
+    phase: np.ndarray
+    jitter_m: np.ndarray
+    yaw_noise_rad: np.ndarray
+
+
+def sample_trail_parameters(rng: np.random.Generator, trails: int, settings: TrailRandomisation) -> TrailParameters:
+    """Per-trail parameters for ``trails`` trails; components that are off draw nothing and are zero."""
+    zeros = np.zeros(trails)
+    offset, amplitude, wavelength, phase = zeros, zeros, np.ones(trails), zeros
+    if settings.lateral:
+        offset = rng.normal(settings.lateral_offset_mean_m, settings.lateral_offset_std_m, trails)
+        amplitude = rng.uniform(*settings.wander_amplitude_m, trails)
+        lo, hi = settings.wander_wavelength_m
+        wavelength = np.exp(rng.uniform(np.log(lo), np.log(hi), trails))
+        phase = rng.uniform(0.0, 2 * np.pi, trails)
+    jitter = rng.uniform(*settings.position_jitter_m, trails) if settings.jitter else zeros
+    yaw = np.deg2rad(rng.uniform(*settings.yaw_noise_deg, trails)) if settings.yaw_noise else zeros
+    return TrailParameters(offset, amplitude, wavelength, phase, jitter, yaw)
+
+
+def randomise_segments(segments: Segments, vertices: TrailVertices, index: np.ndarray, rng: np.random.Generator,
+                       settings: TrailRandomisation, *, lefthand: bool = False) -> Segments:
+    """``segments.take(index)`` with its trails perturbed as ``settings`` says (the class docstring).
+
+    ``vertices`` belongs to the whole ``segments`` (``trail_vertices(segments)``), ``index`` the sorted
+    segments of one tile. Parameters are drawn per trail of the subset in ascending trail order, then
+    jitter per point in ascending point order, then yaw noise per segment, so the result depends only
+    on the subset and on ``rng``.
+    """
+    subset = segments.take(index)
+    if not settings.active or len(subset) == 0:
+        return subset
+    trails, trail_of = np.unique(subset.trail, return_inverse=True)
+    params = sample_trail_parameters(rng, len(trails), settings)
+    ids = np.concatenate([vertices.start_id[index], vertices.end_id[index]])
+    points, first, point_of = np.unique(ids, return_index=True, return_inverse=True)
+    count = len(subset)
+    # Each point's position and trail, from the first segment end that names it (all agree).
+    xy = np.concatenate([subset.start, subset.end])[first]
+    point_trail = np.concatenate([trail_of, trail_of])[first]
+    if settings.lateral:
+        shift = lateral_displacement(vertices.arc_m[points], params.offset_m[point_trail],
+                                     params.amplitude_m[point_trail], params.wavelength_m[point_trail],
+                                     params.phase[point_trail], settings.max_lateral_m)
+        xy = xy + (-1.0 if lefthand else 1.0) * shift[:, None] * vertices.normal[points]
+    if settings.jitter:
+        xy = xy + rng.standard_normal((len(points), 2)) * params.jitter_m[point_trail, None]
+    yaw = subset.yaw
+    if settings.yaw_noise:
+        yaw = yaw + rng.standard_normal(count) * params.yaw_noise_rad[trail_of]
+    return Segments(xy[point_of[:count]], xy[point_of[count:]], yaw, subset.speed, subset.width, subset.trail)
