@@ -2,8 +2,8 @@
 # The quickstart with domain randomisation of its training tiles (issue 15, item 2): sparser tiles and
 # per-trail lateral offset, wander, position jitter and yaw noise, with ranges from the trail-statistics
 # report (README, "Simulated training data against the real samples"; sim = sim_organic/train, AV2 and
-# CommonRoad = the shared real samples' val splits; medians, p5-p95 in brackets). Its effect on the
-# real-data AP has not been measured yet.
+# CommonRoad = the shared real samples' val splits; medians, p5-p95 in brackets). One run (seed 0):
+# organic_5 37.9 AP (quickstart 42.0), AV2 18.3 (17.5), CommonRoad 15.5 (15.9): no gain yet (README).
 #   python -m trailtr_pl.train experiment=quickstart_dr
 defaults:
   - quickstart
