@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from shapely.geometry import LineString, box
 
 from fixtures_lane_checks import successor_gap_share, yaw_matched_share
+from trailtr_pl.data.dataset import prepare_trails
+from trailtr_pl.format import TrailDataset
+from trailtr_pl.synthetic import road_grid_dataset
 
 
 def reference_clip(p: np.ndarray, rect: tuple[float, float, float, float]) -> list[np.ndarray]:
@@ -55,3 +59,22 @@ def assert_successor_endpoints_coincide(datasets: Iterable, *, min_share: float,
             assert links > 0 and share >= min_share, dataset.meta.name
         else:
             assert links == 0 or share >= min_share, dataset.meta.name
+
+
+def two_small_towns() -> list:
+    """Two prepared 2 x 2-block grid towns of 40 and 25 trails (the tile-sampling tests' sources)."""
+    sources = []
+    for k, trails in enumerate((40, 25)):
+        meta, frame, lanes = road_grid_dataset(np.random.default_rng(k), blocks=2, block_m=60.0, trails=trails,
+                                               dt=0.2, name=f"town{k}")
+        sources.append(prepare_trails(TrailDataset(Path("."), meta, frame, lanes)))
+    return sources
+
+
+def assert_samples_equal(a: dict, b: dict) -> None:
+    """Two tile samples are the same: meta, truncation flags, and every tensor byte for byte (dtype, shape)."""
+    assert a["meta"] == b["meta"]
+    for key in ("grid", "mask", "tile_pose", "gt_points", "gt_points_norm"):
+        assert a[key].dtype == b[key].dtype and a[key].shape == b[key].shape, key
+        assert a[key].numpy().tobytes() == b[key].numpy().tobytes(), key
+    assert a["gt_truncated"] == b["gt_truncated"]

@@ -1,24 +1,21 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
+from helpers import assert_samples_equal, two_small_towns
 from trailtr_pl.data.dataset import (
     GridTileDataset,
     RandomTileDataset,
     TargetSettings,
-    prepare_trails,
     render_sample,
 )
 from trailtr_pl.data.raster import rasterise
 from trailtr_pl.data.tiles import Tile
-from trailtr_pl.format import TrailDataset
 from trailtr_pl.grid import GridSpec
-from trailtr_pl.synthetic import road_grid_dataset
 
 SMALL = dict(width_m=30.0, height_m=15.0, resolution_m=0.5)  # the tiles of SMALL_GRID
 # 6 bins + speed, 1 cell of smoothing on SMALL tiles (the raster settings these tests were written with).
@@ -28,19 +25,7 @@ RAW = SMALL_GRID.replace(bins=4, sigma=0.0)
 
 @pytest.fixture(scope="module")
 def towns():
-    sources = []
-    for k, trails in enumerate((40, 25)):
-        meta, frame, lanes = road_grid_dataset(np.random.default_rng(k), blocks=2, block_m=60.0, trails=trails,
-                                               dt=0.2, name=f"town{k}")
-        sources.append(prepare_trails(TrailDataset(Path("."), meta, frame, lanes)))
-    return sources
-
-
-def assert_samples_equal(a: dict, b: dict) -> None:
-    assert a["meta"] == b["meta"]
-    for key in ("grid", "mask", "tile_pose", "gt_points", "gt_points_norm"):
-        assert torch.equal(a[key], b[key]), key
-    assert a["gt_truncated"] == b["gt_truncated"]
+    return two_small_towns()
 
 
 def test_grid_sample_layout(towns):

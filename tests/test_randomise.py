@@ -4,7 +4,6 @@ reference, distributions of the sampled parameters, determinism, and off = the t
 from __future__ import annotations
 
 from dataclasses import asdict, replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,13 +11,13 @@ import torch
 from scipy import stats
 from torch.utils.data import DataLoader
 
+from helpers import assert_samples_equal, two_small_towns
 from trailtr_pl.data.collate import collate_tiles
 from trailtr_pl.data.dataset import (
     RandomTileDataset,
     TargetSettings,
     _targets,
     mask_support,
-    prepare_trails,
     sample_seed,
 )
 from trailtr_pl.data.randomise import (
@@ -31,7 +30,7 @@ from trailtr_pl.data.randomise import (
 )
 from trailtr_pl.data.raster import RasterSettings, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.tiles import Tile, sample_tile
-from trailtr_pl.format import TrailDataset, make_trails
+from trailtr_pl.format import make_trails
 from trailtr_pl.grid import GridSpec
 from trailtr_pl.synthetic import road_grid_dataset
 
@@ -46,20 +45,7 @@ LATERAL = replace(DR, position_jitter_m=(0.0, 0.0), yaw_noise_deg=(0.0, 0.0))
 
 @pytest.fixture(scope="module")
 def towns():
-    sources = []
-    for k, trails in enumerate((40, 25)):
-        meta, frame, lanes = road_grid_dataset(np.random.default_rng(k), blocks=2, block_m=60.0, trails=trails,
-                                               dt=0.2, name=f"town{k}")
-        sources.append(prepare_trails(TrailDataset(Path("."), meta, frame, lanes)))
-    return sources
-
-
-def assert_samples_equal(a: dict, b: dict) -> None:
-    assert a["meta"] == b["meta"]
-    for key in ("grid", "mask", "tile_pose", "gt_points", "gt_points_norm"):
-        assert a[key].dtype == b[key].dtype and a[key].shape == b[key].shape, key
-        assert a[key].numpy().tobytes() == b[key].numpy().tobytes(), key
-    assert a["gt_truncated"] == b["gt_truncated"]
+    return two_small_towns()
 
 
 # --- geometry against a slow reference --------------------------------------------------------------
