@@ -175,17 +175,18 @@ class TrailTR(nn.Module):
     def postprocess(self, grid: Tensor, outputs: dict) -> None:
         """Ridge snapping, then rescoring, then NMS (each when switched on), in place."""
         raw = {k: outputs[k] for k in ("pred_points", "pred_logits") if k in outputs}
-        on_ridge = None
+        ridge_share = None  # (B, Q) share of each line's points on a ridge, when it rescores
         if self.ridge_search_m is not None:
             outputs["pred_points"], on_ridge = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
                                                              self.tile_metres, search_m=self.ridge_search_m)
-        if "pred_logits" in outputs and (self.support_scale is not None or (self.ridge_rescore and on_ridge is not None)):
+            ridge_share = on_ridge.float().mean(-1) if self.ridge_rescore else None
+        if "pred_logits" in outputs and (self.support_scale is not None or ridge_share is not None):
             scores = outputs["pred_logits"].squeeze(-1).sigmoid()
             if self.support_scale is not None:
                 support = trail_support(grid, outputs["pred_points"], self.direction_channels, self.tile_metres)
                 scores = rescore(scores, support, self.support_scale)
-            if self.ridge_rescore and on_ridge is not None:
-                scores = scores * on_ridge.float().mean(-1)
+            if ridge_share is not None:
+                scores = scores * ridge_share
             outputs["pred_logits"] = inverse_sigmoid(scores, eps=1e-12)[..., None]
         if self.nms_distance_m is not None:
             outputs["valid"] = self.suppress(outputs)
