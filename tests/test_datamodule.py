@@ -110,3 +110,13 @@ def test_epoch_sampler_indices():
     sampler.set_epoch(2)
     assert list(sampler) == [6, 7, 8]
     assert sorted(EpochSampler(5, epoch_offset=False, shuffle=True, seed=1)) == [0, 1, 2, 3, 4]
+
+
+def test_rotated_evaluation_tiles_leave_fixed_training_tiles_aligned(town_root):
+    dm = TrailDataModule(train_dirs=[town_root / "town0"], val_dirs=[town_root / "town1"], augment=False,
+                         rotate_eval_tiles=True, batch_size=4, **SMALL)
+    dm.setup("fit")
+    train_poses = torch.cat([b["tile_pose"] for b in dm.train_dataloader()])
+    val_poses = torch.cat([b["tile_pose"] for b in dm.val_dataloader()])
+    assert torch.all(train_poses[:, 2] == 0.0)
+    assert torch.all(val_poses[:, 2] != 0.0)

@@ -50,6 +50,19 @@ def test_grid_dataset_concatenates_the_datasets(towns):
     assert {both[i]["meta"]["dataset"] for i in range(len(both))} == {"town0", "town1"}
 
 
+def test_rotated_evaluation_tiles_keep_their_centres_and_do_not_follow_the_seed(towns):
+    aligned = GridTileDataset(towns, grid=SMALL_GRID)
+    rotated = GridTileDataset(towns, grid=SMALL_GRID, rotate=True, seed=0)
+    other_seed = GridTileDataset(towns, grid=SMALL_GRID, rotate=True, seed=7)
+    assert len(rotated) == len(aligned)
+    thetas = np.array([tile.theta for _, tile in rotated.tiles])
+    assert np.all((thetas >= -np.pi) & (thetas < np.pi)) and np.unique(thetas).size == thetas.size
+    assert [(k, t.cx, t.cy) for k, t in rotated.tiles] == [(k, t.cx, t.cy) for k, t in aligned.tiles]
+    assert [t.theta for _, t in other_seed.tiles] == thetas.tolist()
+    sample = rotated[2]
+    assert float(sample["tile_pose"][2]) == pytest.approx(thetas[2])
+
+
 def test_index_finds_every_segment_that_touches_the_tile(towns):
     source = towns[0]
     ds = RandomTileDataset([source], tiles_per_epoch=20, grid=RAW, keep_fraction=(1.0, 1.0))

@@ -148,3 +148,55 @@ def test_callback_survives_a_broken_sweep_folder(tmp_path: Path, caplog: pytest.
     SummarizeCallback(out=str(tmp_path / "x.md")).on_multirun_end(config=config)
     assert not (tmp_path / "x.md").exists()
     assert "could not summarise" in caplog.text
+
+
+def fabricate_multirun(directory: Path, task: list[str], jobs: list[tuple[list[str], float]],
+                       choices: dict[str, str]) -> Path:
+    """A finished multirun folder: one job per (overrides, AP), with its Hydra group ``choices``."""
+    directory.mkdir(parents=True)
+    (directory / "multirun.yaml").write_text(yaml.safe_dump({"hydra": {"overrides": {"task": task}}}))
+    for number, (overrides, ap) in enumerate(jobs):
+        job = directory / str(number)
+        (job / ".hydra").mkdir(parents=True)
+        job_choices = dict(choices) | {k: v for k, v in (o.split("=", 1) for o in overrides) if k == "model"}
+        (job / ".hydra" / "hydra.yaml").write_text(yaml.safe_dump({"hydra": {"runtime": {"choices": job_choices}}}))
+        record = {"metrics": job_metrics(ap), "wall_seconds": 300.0, "overrides": overrides, "git_commit": "def5678",
+                  "config": {"sigma": 1.0, "bins": 6}}
+        (job / "metrics.json").write_text(json.dumps(record))
+    return directory
+
+
+def test_merged_default_seeds_and_baseline_become_rows_of_a_table(tmp_path: Path) -> None:
+    choices = {"model": "trailtr_quick", "dataset": "sim_organic"}
+    channels = fabricate_multirun(
+        tmp_path / "channels", ["experiment=table4_channels", "+channels=bins1,bins4"],
+        [(["experiment=table4_channels", "+channels=bins1"], 0.20),
+         (["experiment=table4_channels", "+channels=bins4"], 0.30)], choices)
+    seeds = fabricate_multirun(
+        tmp_path / "seeds", ["experiment=table3_sigma", "sigma=1", "seed=0,1,2"],
+        [(["experiment=table3_sigma", "sigma=1", f"seed={s}"], ap) for s, ap in enumerate((0.32, 0.34, 0.36))],
+        choices)
+    rule = fabricate_multirun(tmp_path / "rule", ["experiment=table1_generalisation", "model=rule_based"],
+                              [(["experiment=table1_generalisation", "model=rule_based"], 0.25)], choices)
+    out = tmp_path / "t4.md"
+    main([str(channels), "--out", str(out), "--with", str(seeds), "channels=bins6", "--with", str(rule)])
+    text = out.read_text()
+    rows = table_rows(text)
+
+    assert list(rows) == ["0", "1", "2", "3", "4", "5"]
+    assert list(rows["0"])[:4] == ["job", "channels", "seed", "model"]  # sigma=1 is the table's own value
+    assert [rows[n]["channels"] for n in "0234"] == ["bins1", "bins6", "bins6", "bins6"]
+    assert [rows[n]["seed"] for n in "234"] == ["0", "1", "2"]
+    assert rows["5"]["model"] == "rule_based" and rows["5"]["AP"] == "25.0"
+    # The default rows take the paper's 6-bin figure; the baseline takes none.
+    paper = {row["paper AP"] for n, row in rows.items() if n in "234"}
+    assert len(paper) == 1 and paper != {"–"} and rows["5"]["paper AP"] == "–"
+    # The three seeds give the spread: sample std of 32, 34, 36 is 2.0.
+    assert "run-to-run spread: 2.0 AP" in text and "pooled over 3 runs" in text
+    assert f"jobs 2–4 come from `{seeds}`" in text and "channels=bins6" in text
+    assert f"jobs 5–5 come from `{rule}`" in text
+
+
+def test_with_needs_key_value_labels(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "--with", str(tmp_path), "bins6"])

@@ -31,6 +31,7 @@ keep_fraction: [0.3, 1.0]
 keep_fraction_scale: uniform # uniform | log (log-uniform in keep_fraction; see the block below)
 tiles_per_epoch: 2000
 val_stride_fraction: 1.0     # validation/test tiling stride, as a fraction of the tile size
+rotate_eval_tiles: false     # validation/test tiles each turned by a random angle (fixed by the seed)
 
 # Ground truth: lanes without trail support are removed; paths resampled to num_points.
 min_support_fraction: 0.5

@@ -164,6 +164,52 @@ def load_sweep(directory: Path) -> Sweep:
     return Sweep(sweep_name(directory, arguments), directory, command, [jobs[n] for n in sorted(jobs)])
 
 
+def merge_sweeps(primary: Sweep, extras: Sequence[tuple[Sweep, dict[str, str]]]) -> Sweep:
+    """``primary`` with the jobs of other sweeps appended as further rows (numbered on from its last job).
+
+    This is how a table shows rows that were run elsewhere: the shared default configuration run with
+    several seeds, or the rule-based baseline. A merged job keeps its ``seed`` and those overrides whose
+    value differs from what the primary sweep's jobs use (``model=rule_based``); ``experiment`` and
+    overrides equal to the primary's setting are dropped, so they do not become columns; ``experiment``
+    takes the primary's value. ``labels``
+    (per extra sweep) set the merged jobs' value of a primary key that they do not override themselves,
+    e.g. ``channels=bins6`` for the default rows of a sweep over ``+channels``; without a label such a
+    key shows the job's config value, if it has one.
+    """
+    reference = next((job for job in primary.jobs if job.status == "done"), primary.jobs[0] if primary.jobs else None)
+    primary_keys = list(dict.fromkeys(k for job in primary.jobs for k in job.overrides))
+    number = max((job.number for job in primary.jobs), default=-1) + 1
+    jobs, notes, commits = list(primary.jobs), list(primary.notes), []
+    for sweep, labels in extras:
+        first = number
+        for job in sweep.jobs:
+            overrides: dict[str, str] = {}
+            for key in primary_keys:
+                if key == "experiment":  # a row of this table now, whichever sweep ran it
+                    value = reference.overrides.get(key) if reference is not None else None
+                else:
+                    value = labels.get(key, job.overrides.get(key, job.setting(key)))
+                if value is not None:
+                    overrides[key] = str(value)
+            for key, value in job.overrides.items():
+                if key in overrides or key == "experiment":
+                    continue
+                if key == "seed" or reference is None or not same_setting(reference.setting(key), value):
+                    overrides[key] = value
+            jobs.append(Job(number, overrides, job.status, job.metrics, job.wall_seconds, job.git_commit,
+                            job.choices, job.config))
+            number += 1
+        given = "".join(f" {k}={v}" for k, v in labels.items())
+        notes.append(f"jobs {first}–{number - 1} come from `{sweep.directory}` ({sweep.command}){given}")
+        commits += [job.git_commit for job in sweep.jobs if job.git_commit]
+    if primary.commits is not None or commits:
+        base = primary.commits if primary.commits is not None else [j.git_commit for j in primary.jobs if j.git_commit]
+        merged_commits = sorted(set(base) | set(commits))
+    else:
+        merged_commits = None
+    return Sweep(primary.name, primary.directory, primary.command, jobs, notes, merged_commits)
+
+
 def varied_keys(jobs: Sequence[Job]) -> list[str]:
     """Override keys whose value is not the same in every job (a key absent from a job counts as a value)."""
     keys = list(dict.fromkeys(k for job in jobs for k in job.overrides))
@@ -602,7 +648,7 @@ def load_summary(path: Path) -> Sweep:
 
 def write_summary(sweep_dir: Path, *, out: Path | None = None, write_latex: bool = False,
                   paper_values: Path = DEFAULT_PAPER_VALUES, notes: Sequence[str] = (),
-                  spread: float | None = None) -> Path:
+                  spread: float | None = None, merge: Sequence[tuple[Path, dict[str, str]]] = ()) -> Path:
     """Write ``<name>.md`` and ``<name>.png`` (and ``<name>.tex``) for the sweep; returns the markdown path.
 
     Args:
@@ -613,9 +659,13 @@ def write_summary(sweep_dir: Path, *, out: Path | None = None, write_latex: bool
         notes: lines added to the summary's header (a line already there is not repeated).
         spread: run-to-run standard deviation of AP (percent) to judge the paper's trend with, instead of
             the one measured from seed repeats in the sweep.
+        merge: other multirun folders whose jobs become further rows, each with labels for the sweep's
+            keys its jobs do not set (``merge_sweeps``).
     """
     sweep_dir = Path(sweep_dir)
     sweep = load_summary(sweep_dir) if sweep_dir.is_file() else load_sweep(sweep_dir)
+    if merge:
+        sweep = merge_sweeps(sweep, [(load_sweep(Path(d)), dict(labels)) for d, labels in merge])
     extra = [note for note in notes if note not in sweep.notes]
     if extra:
         sweep = Sweep(sweep.name, sweep.directory, sweep.command, sweep.jobs, [*sweep.notes, *extra], sweep.commits)
@@ -641,9 +691,19 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--note", action="append", default=[], help="a line for the summary's header (repeatable)")
     parser.add_argument("--spread", type=float, default=None,
                         help="run-to-run std of AP in percent (default: from seed repeats in the sweep)")
+    parser.add_argument("--with", dest="merge", nargs="+", action="append", default=[], metavar="DIR [KEY=VALUE]",
+                        help="another multirun folder whose jobs become rows of this table (repeatable), with "
+                             "the values of this sweep's keys that its jobs leave at their default, e.g. "
+                             "--with outputs/.../default_seeds channels=bins6")
     args = parser.parse_args(argv)
+    merge = []
+    for directory, *labels in args.merge:
+        bad = [label for label in labels if "=" not in label]
+        if bad:
+            parser.error(f"--with {directory}: labels must be KEY=VALUE, got {' '.join(bad)}")
+        merge.append((Path(directory), parse_overrides(labels)))
     path = write_summary(args.sweep_dir, out=args.out, write_latex=args.latex, paper_values=args.paper_values,
-                         notes=args.note, spread=args.spread)
+                         notes=args.note, spread=args.spread, merge=merge)
     print(path.read_text())
     print(f"[summarize] written to {path}")
 

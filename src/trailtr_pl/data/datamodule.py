@@ -73,6 +73,7 @@ class TrailDataModule(L.LightningDataModule):
         trail_randomisation: Mapping[str, object] | TrailRandomisation | None = None,
         tiles_per_epoch: int = 2000,
         val_stride_fraction: float = 1.0,
+        rotate_eval_tiles: bool = False,
         min_support_fraction: float = 0.5,
         yaw_tolerance_deg: float = 30.0,
         support_min_speed_mps: float = 1.0,
@@ -96,6 +97,9 @@ class TrailDataModule(L.LightningDataModule):
                 wander, position jitter, yaw noise of the kept trails); None or all zero: off. Like
                 ``keep_fraction``, it applies to augmented training tiles only, never to validation/test.
             val_stride_fraction: stride of the validation/test tiling as a fraction of the tile size.
+            rotate_eval_tiles: validation/test tiles turned by a random angle each (fixed by ``seed``)
+                instead of aligned with the map's axes; the fixed training tiles (``augment=False``) stay
+                aligned.
             speed_scale_mps: the speed channel is divided by this (1: m/s, the paper's channel).
             min_kept_support_fraction: augmented tiles drop GT lines with less than this share of their
                 length in the kept trails' mask (None: the dataset-level support filter only).
@@ -124,6 +128,7 @@ class TrailDataModule(L.LightningDataModule):
             dict(trail_randomisation) if isinstance(trail_randomisation, Mapping) else trail_randomisation)
         self.tiles_per_epoch = tiles_per_epoch
         self.val_stride_fraction = val_stride_fraction
+        self.rotate_eval_tiles = bool(rotate_eval_tiles)
         self.loader_args = dict(batch_size=batch_size, num_workers=num_workers, pin_memory=pin_memory,
                                 persistent_workers=persistent_workers and num_workers > 0)
         self.seed = seed
@@ -170,8 +175,9 @@ class TrailDataModule(L.LightningDataModule):
             return RandomTileDataset(sources, tiles_per_epoch=self.tiles_per_epoch, weights=weights,
                                      keep_fraction=self.keep_fraction, keep_scale=self.keep_fraction_scale,
                                      randomise=self.trail_randomisation, seed=self.seed, **common)
-        stride = self.val_stride_fraction if split != "train" else 1.0
-        return GridTileDataset(sources, stride_fraction=stride, seed=self.seed, **common)
+        evaluation = split != "train"
+        return GridTileDataset(sources, stride_fraction=self.val_stride_fraction if evaluation else 1.0,
+                               rotate=evaluation and self.rotate_eval_tiles, seed=self.seed, **common)
 
     def _loader(self, split: str, sampler: Sampler[int] | None) -> DataLoader:
         if split not in self.datasets:

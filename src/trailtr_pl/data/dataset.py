@@ -21,7 +21,7 @@ Sample dict (one tile):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -187,12 +187,21 @@ def _targets(source: PreparedTrails, tile: Tile, targets: TargetSettings,
             bool(gt.truncated))
 
 
+ROTATION_SEED = 20250611  # of the rotated evaluation tiles; a constant, so every run sees the same ones
+
+
 class GridTileDataset(Dataset):
-    """The fixed tiling of every dataset, concatenated in order; index -> tile is deterministic."""
+    """The fixed tiling of every dataset, concatenated in order; index -> tile is deterministic.
+
+    ``rotate``: each tile keeps its centre but turns by its own angle, uniform in [-pi, pi) and fixed by
+    its index alone (not by ``seed``, so runs of different seeds see the same tiles): validation tiles
+    that are not aligned with the map's axes (the augmentation ablation asks how a model trained on
+    axis-aligned tiles fares on those).
+    """
 
     def __init__(self, sources: Sequence[PreparedTrails], *, grid: GridSpec, targets: TargetSettings = TargetSettings(),
                  stride_m: float | tuple[float, float] | None = None, stride_fraction: float = 1.0,
-                 seed: int = 0) -> None:
+                 rotate: bool = False, seed: int = 0) -> None:
         self.sources = list(sources)
         self.grid, self.targets, self.seed = grid, targets, seed
         self.tiles: list[tuple[int, Tile]] = []
@@ -202,6 +211,9 @@ class GridTileDataset(Dataset):
                                    resolution_m=grid.resolution_m, stride_m=stride_m,
                                    stride_fraction=stride_fraction, occupied=points):
                 self.tiles.append((k, tile))
+        if rotate:
+            self.tiles = [(k, replace(tile, theta=float(np.random.default_rng(sample_seed(ROTATION_SEED, index)).uniform(
+                -np.pi, np.pi)))) for index, (k, tile) in enumerate(self.tiles)]
 
     def __len__(self) -> int:
         return len(self.tiles)
