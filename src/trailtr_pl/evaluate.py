@@ -13,6 +13,8 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,7 @@ from trailtr_pl.config import build_datamodule
 from trailtr_pl.dataset_cache import prepare_from_config
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.evaluation import batch_predictions, centerline_metric, format_results
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
 from trailtr_pl.settings import check_grid, check_loader, check_split, integer
 
@@ -35,6 +38,71 @@ def tile_ap(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor]) -> f
     metric = CenterlineAP(directed=False)
     metric.update([pred], [target])
     return float(metric.compute()["AP"])
+
+
+@dataclass
+class TileScores:
+    """What ``score_tiles`` measured: the metric of every tile together (``CenterlineAP`` keys plus
+    ``tiles`` and ``tiles_with_gt``), the same per trail dataset (its meta.json name) when asked, and the
+    (tile AP, tile) pairs for the example drawings when asked."""
+
+    metrics: dict[str, float]
+    by_dataset: dict[str, dict[str, float]] = field(default_factory=dict)
+    ranked: list[tuple[float, dict[str, Any]]] = field(default_factory=list)
+
+
+def score_tiles(net: torch.nn.Module, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
+                max_tiles: int | None = None, keep_examples: bool = False, by_dataset: bool = False,
+                desc: str = "evaluate") -> TileScores:
+    """The tile metric (``centerline_metric``) of ``net`` over the batches of ``loader``, stopping after
+    ``max_tiles`` tiles (None: all); ``by_dataset`` adds one metric per trail dataset the tiles come from."""
+    metric = centerline_metric(grid).to(device)
+    per: dict[str, Any] = {}
+    counts: dict[str, list[int]] = {}
+    ranked: list[tuple[float, dict[str, Any]]] = []
+    seen = tiles_with_gt = 0
+    with torch.no_grad():
+        for batch in tqdm(loader, desc=desc, unit="batch"):
+            preds, targets = batch_predictions(net, batch, grid, device)
+            metric.update(preds, targets)
+            if keep_examples:
+                for i, (pred, target) in enumerate(zip(preds, targets, strict=True)):
+                    ranked.append((tile_ap(pred, target), {"grid": batch["grid"][i].numpy(),
+                                                           "gt": batch["gt_points"][i].numpy(),
+                                                           "pred": {k: v.cpu().numpy() for k, v in pred.items()},
+                                                           "meta": batch["meta"][i]}))
+            if by_dataset:
+                for i, meta in enumerate(batch["meta"]):
+                    name = str(meta["dataset"])
+                    if name not in per:
+                        per[name], counts[name] = centerline_metric(grid).to(device), [0, 0]
+                    per[name].update([preds[i]], [targets[i]])
+                    counts[name][0] += 1
+                    counts[name][1] += int(len(batch["gt_points"][i]) > 0)
+            seen += len(preds)
+            tiles_with_gt += sum(int(len(lines) > 0) for lines in batch["gt_points"])
+            if max_tiles is not None and seen >= max_tiles:
+                break
+    results = {k: float(v) for k, v in metric.compute().items()}
+    results["tiles"], results["tiles_with_gt"] = seen, tiles_with_gt
+    by = {}
+    for name in sorted(per):
+        by[name] = {k: float(v) for k, v in per[name].compute().items()}
+        by[name]["tiles"], by[name]["tiles_with_gt"] = counts[name]
+    return TileScores(metrics=results, by_dataset=by, ranked=ranked)
+
+
+def split_loader(cfg: DictConfig, grid: GridSpec, split: str, prepare_fn: Callable[[], dict[str, list[Path]]], *,
+                 name: str) -> Any:
+    """Entry-point glue: the evaluation tiles (``cfg.data``'s data module on ``grid``) of the ``val`` or
+    ``test`` folders that ``prepare_fn`` returns; ``name`` is the dataset's, for the error."""
+    datamodule = build_datamodule(cfg, grid, persistent_workers=False, prepare_fn=prepare_fn)
+    datamodule.prepare_data()
+    datamodule.setup("validate" if split == "val" else "test")
+    loader = datamodule.val_dataloader() if split == "val" else datamodule.test_dataloader()
+    if not loader:
+        raise DatasetConfigError(f"dataset {name!r} has no {split!r} split")
+    return loader
 
 
 def evaluate(cfg: DictConfig) -> dict[str, float]:
@@ -52,33 +120,11 @@ def evaluate(cfg: DictConfig) -> dict[str, float]:
     net.to(device)
 
     split = cfg.split
-    datamodule = build_datamodule(cfg, grid, persistent_workers=False,
-                                  prepare_fn=partial(prepare_from_config, cfg, only=[split]))
-    datamodule.prepare_data()
-    datamodule.setup("validate" if split == "val" else "test")
-    loader = datamodule.val_dataloader() if split == "val" else datamodule.test_dataloader()
-    if not loader:
-        raise DatasetConfigError(f"dataset {cfg.dataset.name!r} has no {split!r} split")
+    loader = split_loader(cfg, grid, split, partial(prepare_from_config, cfg, only=[split]), name=cfg.dataset.name)
 
-    metric = centerline_metric(grid).to(device)
-    ranked: list[tuple[float, dict[str, Any]]] = []
-    seen = tiles_with_gt = 0
-    with torch.no_grad():
-        for batch in tqdm(loader, desc=f"evaluate {cfg.dataset.name}/{split}", unit="batch"):
-            preds, targets = batch_predictions(net, batch, grid, device)
-            metric.update(preds, targets)
-            if cfg.example_tiles:
-                for i, (pred, target) in enumerate(zip(preds, targets, strict=True)):
-                    ranked.append((tile_ap(pred, target), {"grid": batch["grid"][i].numpy(),
-                                                           "gt": batch["gt_points"][i].numpy(),
-                                                           "pred": {k: v.cpu().numpy() for k, v in pred.items()},
-                                                           "meta": batch["meta"][i]}))
-            seen += len(preds)
-            tiles_with_gt += sum(int(len(lines) > 0) for lines in batch["gt_points"])
-            if cfg.max_tiles is not None and seen >= cfg.max_tiles:
-                break
-    results = {k: float(v) for k, v in metric.compute().items()}
-    results["tiles"], results["tiles_with_gt"] = seen, tiles_with_gt
+    scores = score_tiles(net, loader, grid, device=device, max_tiles=cfg.max_tiles,
+                         keep_examples=bool(cfg.example_tiles), desc=f"evaluate {cfg.dataset.name}/{split}")
+    results, ranked, seen = scores.metrics, scores.ranked, scores.metrics["tiles"]
     check_ground_truth(results, where=f"{cfg.dataset.name}/{split}")
     wall = time.perf_counter() - start
 

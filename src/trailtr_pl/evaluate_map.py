@@ -45,28 +45,43 @@ def supported_subset(gt: str | Path, lanes: list, *, min_support_fraction: float
     return filter_supported_lanes(lanes, read_dataset(folder).trails, min_support_fraction=min_support_fraction)
 
 
-def run(cfg: Any) -> dict[str, float]:
-    """Precision is always measured against every GT lane (a predicted lane on a real lane is right even
+def score_map(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings,
+              supported_only: bool = True, min_support_fraction: float = 0.5) -> dict[str, float]:
+    """Geometric and topological precision/recall/F1 of the map ``pred`` (a lanes.geojson or a map folder)
+    against the lanes of the trail dataset ``gt`` (a folder or its lanes.geojson).
+
+    Precision is always measured against every GT lane (a predicted lane on a real lane is right even
     where few trails drove it). With ``supported_only``, recall counts only the lanes the dataset's trails
     support, since no map built from trails can know the others."""
-    settings = MapMetricSettings(tol_m=float(cfg.tol_m), max_angle_deg=float(cfg.max_angle_deg),
-                                 end_window_m=float(cfg.end_window_m), slack_m=float(cfg.slack_m))
-    pred, gt = read_lanes(_lanes_path(cfg.pred)), read_lanes(_lanes_path(cfg.gt))
-    if not gt:
-        raise DatasetConfigError(f"gt={cfg.gt}: holds no lane; precision and recall against no ground truth mean "
+    pred_lanes, gt_lanes = read_lanes(_lanes_path(pred)), read_lanes(_lanes_path(gt))
+    if not gt_lanes:
+        raise DatasetConfigError(f"gt={gt}: holds no lane; precision and recall against no ground truth mean "
                                  f"nothing")
-    scores = map_metrics(pred, gt, settings=settings)
-    if cfg.supported_only:
-        driven = supported_subset(cfg.gt, gt, min_support_fraction=float(cfg.min_support_fraction))
+    scores = map_metrics(pred_lanes, gt_lanes, settings=settings)
+    if supported_only:
+        driven = supported_subset(gt, gt_lanes, min_support_fraction=min_support_fraction)
         if not driven:
-            raise DatasetConfigError(f"gt={cfg.gt}: none of its {len(gt)} lanes is driven by its trails, so recall "
-                                     f"over driven lanes is undefined (are the trails on their lanes? "
+            raise DatasetConfigError(f"gt={gt}: none of its {len(gt_lanes)} lanes is driven by its trails, so "
+                                     f"recall over driven lanes is undefined (are the trails on their lanes? "
                                      f"supported_only=false measures against every lane)")
-        against_driven = map_metrics(pred, driven, settings=settings)
+        against_driven = map_metrics(pred_lanes, driven, settings=settings)
         for key in ("recall", "topo_recall", "gt_km", "gt_lanes", "gt_links"):
             scores[key] = against_driven[key]
         scores["f1"] = f1_score(scores["precision"], scores["recall"])
         scores["topo_f1"] = f1_score(scores["topo_precision"], scores["topo_recall"])
+    return scores
+
+
+def metric_settings(cfg: Any) -> MapMetricSettings:
+    """The matching tolerances of an ``evaluate_map`` config (or any config with its keys)."""
+    return MapMetricSettings(tol_m=float(cfg.tol_m), max_angle_deg=float(cfg.max_angle_deg),
+                             end_window_m=float(cfg.end_window_m), slack_m=float(cfg.slack_m))
+
+
+def run(cfg: Any) -> dict[str, float]:
+    """``score_map`` of ``cfg.pred`` against ``cfg.gt``, printed and written as json."""
+    scores = score_map(cfg.pred, cfg.gt, settings=metric_settings(cfg), supported_only=bool(cfg.supported_only),
+                       min_support_fraction=float(cfg.min_support_fraction))
     print(format_table(scores))
     out = Path(cfg.out) if cfg.out else Path(cfg.paths.output_dir) / "metrics.json"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -44,9 +44,17 @@ class MapModel:
 
 def map_settings(cfg: Any, grid: GridSpec) -> MapSettings:
     """The map pipeline's settings: the network's grid and the ``predict`` config's tiling and stitching."""
-    tiling = MapTiling.of_grid(grid, stride_fraction=float(cfg.stride_fraction), block_m=float(cfg.block_m))
-    return MapSettings(grid=grid, tiling=tiling, stitch=StitchSettings(score_threshold=float(cfg.score_threshold)),
-                       graph=GraphSettings(), batch_size=int(cfg.batch_size))
+    return settings_on_grid(grid, stride_fraction=float(cfg.stride_fraction), block_m=float(cfg.block_m),
+                            score_threshold=float(cfg.score_threshold), batch_size=int(cfg.batch_size))
+
+
+def settings_on_grid(grid: GridSpec, *, stride_fraction: float, block_m: float, score_threshold: float,
+                     batch_size: int) -> MapSettings:
+    """``map_settings`` from plain values: tiles at ``stride_fraction`` of the tile size, stitching blocks of
+    ``block_m``, lines scoring below ``score_threshold`` left out, ``batch_size`` tiles per forward pass."""
+    tiling = MapTiling.of_grid(grid, stride_fraction=stride_fraction, block_m=block_m)
+    return MapSettings(grid=grid, tiling=tiling, stitch=StitchSettings(score_threshold=score_threshold),
+                       graph=GraphSettings(), batch_size=batch_size)
 
 
 def map_model(cfg: Any, *, device: Any, progress: bool) -> MapModel:
@@ -83,18 +91,27 @@ def run(cfg: Any) -> list[dict[str, Any]]:
         print(json.dumps(summary, indent=1))
         return [summary]
     from trailtr_pl.dataset_cache import prepare_from_config
-    from trailtr_pl.mapping.trail_blocks import bucket_segments
 
     folders = prepare_from_config(cfg, only=[cfg.split])[cfg.split]
+    return build_maps(model, plan_outputs(cfg, folders), trail_chunk_rows=int(cfg.trail_chunk_rows),
+                      region=parse_region(cfg.region))
+
+
+def build_maps(model: MapModel, plan: list[tuple[Path, Path, Path | None]], *, trail_chunk_rows: int,
+               region: tuple[int, int] = (0, 1)) -> list[dict[str, Any]]:
+    """One map per (dataset folder, map folder, earlier map or None) of ``plan`` (``output_plan``), each
+    from the folder's trails.parquet streamed in chunks of ``trail_chunk_rows``; returns their summaries."""
+    from trailtr_pl.mapping.trail_blocks import bucket_segments
+
     summaries = []
-    for folder, out, update in plan_outputs(cfg, folders):
+    for folder, out, update in plan:
         out.parent.mkdir(parents=True, exist_ok=True)
         # The bucketed segments can be as large as the trails; keep them on the output's disk.
         with scratch_directory(out.parent, f".{out.name}.segments-") as scratch:
             blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=model.settings.tiling.block_m,
                                      min_speed_mps=model.grid.min_speed_mps,
-                                     rows_per_chunk=int(cfg.trail_chunk_rows), progress=model.progress)
-            summary = _build_folder(model, blocks, out, update, parse_region(cfg.region))
+                                     rows_per_chunk=trail_chunk_rows, progress=model.progress)
+            summary = _build_folder(model, blocks, out, update, region)
         print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")
         summaries.append(summary)
     return summaries
@@ -124,18 +141,25 @@ def plan_outputs(cfg: Any, folders: list[Path]) -> list[tuple[Path, Path, Path |
     path component, unique among them (``store.output_names``). Every map folder is checked with
     ``check_map_target`` (never a file, an unrelated folder or an input) before anything is built.
     """
+    previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
+    return output_plan(folders, out=Path(cfg.out), update=Path(previous) if previous else None)
+
+
+def output_plan(folders: list[Path], *, out: Path, update: Path | None = None,
+                subfolders: bool = False) -> list[tuple[Path, Path, Path | None]]:
+    """``plan_outputs`` without a config: ``out`` itself for one dataset (``subfolders``: ``out/<name>``
+    for one as for several), the earlier maps under ``update`` alike."""
     from trailtr_pl.format import META_FILE, read_meta
 
-    previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
-    if len(folders) == 1:
-        targets = [(Path(cfg.out), Path(previous) if previous else None)]
+    if len(folders) == 1 and not subfolders:
+        targets = [(out, update)]
     else:
         names = output_names([read_meta(Path(f) / META_FILE).name for f in folders], folders)
-        targets = [(Path(cfg.out) / n, Path(previous) / n if previous else None) for n in names]
+        targets = [(out / n, update / n if update else None) for n in names]
     plan = []
-    for folder, (out, update) in zip(folders, targets, strict=True):
-        check_map_target(out, inputs=folders)
-        plan.append((Path(folder), out, update))
+    for folder, (target, previous) in zip(folders, targets, strict=True):
+        check_map_target(target, inputs=folders)
+        plan.append((Path(folder), target, previous))
     return plan
 
 
