@@ -1,0 +1,52 @@
+# `python -m trailtr_pl.real_report ckpt=PATH [datasets=[av2,commonroad]] [paths.data_root=DIR] [split=val]`
+# A checkpoint and the tuned rule-based baseline side by side on real recordings: tile AP (evaluate) and
+# whole-area map F1 / topology F1 (predict + evaluate_map) per dataset and per recording. Writes
+# real_report.md and real_report.json (and the maps, maps/<dataset>/<model>/<recording>) into the run folder.
+# The grid (tile size, resolution, bins, speed channel, points per line) is the checkpoint's; the baseline
+# runs on it with its own tuned smoothing (baseline.grid_sigma), so both are scored on the same tiles
+# against the same GT lines. Without ckpt the baseline alone runs, on this config's grid.
+defaults:
+  - train
+  - model@baseline: rule_based   # the tuned baseline (conf/model/rule_based.yaml); baseline.net.<key>=... changes it
+  - _self_
+
+task_name: real_report
+ckpt: null
+# Inference-time post-processing of the checkpoint, overriding what it was trained with (as in evaluate):
+# nms_distance_m, support_scale, ridge_search_m, ridge_rescore (null switches one off), e.g. +inference.ridge_search_m=1.0
+inference: {}
+baseline_enabled: true     # false: the checkpoint alone
+# Each entry: a dataset preset of conf/dataset without a defaults list (av2, commonroad, nuscenes, nuplan, ...;
+# read from ${paths.data_root}/<dataset>), or a trail dataset folder (or a folder of them), e.g. a converted one.
+datasets: [av2, commonroad]
+split: val                 # the real presets define train and val (the same recordings when no list is given)
+rebuild: false             # as in prepare: build the source splits again
+device: auto               # auto (cuda when available), cpu or cuda
+progress: true
+paths:
+  # The shared real samples next to the repository, unless TRAILTR_DATA_ROOT says otherwise.
+  data_root: ${oc.env:TRAILTR_DATA_ROOT,${paths.root_dir}/../shared/data/real}
+map:                       # predict's settings (conf/predict.yaml), the same for both models
+  stride_fraction: 0.5
+  score_threshold: 0.2     # predict's default, chosen on the validation town (README, "Whole-area maps")
+  block_m: 240.0
+  batch_size: 8
+  trail_chunk_rows: 200000
+metric:                    # evaluate_map's settings (conf/evaluate_map.yaml)
+  tol_m: 1.0
+  max_angle_deg: 45.0
+  end_window_m: 3.0
+  slack_m: 5.0
+  supported_only: true
+  min_support_fraction: 0.5
+hydra:
+  help:
+    app_name: python -m trailtr_pl.real_report
+    header: |
+      == python -m trailtr_pl.real_report ==
+      Tile AP and map F1 of a checkpoint (ckpt=PATH) and of the tuned rule-based baseline on real
+      recordings (datasets=[av2,commonroad] under paths.data_root, or trail dataset folders), per
+      dataset and per recording; writes real_report.md and real_report.json into the run folder.
+
+      Override any key as key=value; keys not in the config need a + prefix (+inference.ridge_search_m=1.0).
+      Quote values with spaces or non-ASCII characters for Hydra and the shell: 'dataset.path="/my data"'.

@@ -1,0 +1,379 @@
+"""A checkpoint and the tuned rule-based baseline on real recordings, side by side.
+
+    python -m trailtr_pl.real_report ckpt=PATH                        # the shared AV2 and CommonRoad samples
+    python -m trailtr_pl.real_report ckpt=PATH datasets=[av2,commonroad,/data/converted/nuscenes_val]
+    python -m trailtr_pl.real_report ckpt=PATH +inference.ridge_search_m=2.0 paths.data_root=/data/raw
+    python -m trailtr_pl.real_report datasets=[commonroad]           # no ckpt: the baseline alone
+
+For every dataset (a real preset of ``conf/dataset``, converted through the ``prepare`` cache, or a trail
+dataset folder) and every model it measures what the other entry points measure, with their code:
+
+- tile AP (``evaluate.score_tiles``: AP, AP@0.5/1.0/1.5, directed and masked AP) over the evaluation
+  tiles of ``split``, for the whole dataset and for each recording (trail dataset folder) in it;
+- one whole-area map per recording (``predict.build_maps``, the ``map`` settings) and its geometric and
+  topological precision/recall/F1 against the recording's HD map (``evaluate_map.score_map``, the
+  ``metric`` settings). The dataset's map scores pool its recordings as one map: precision weighted by
+  predicted length, recall by driven GT length, topology by link counts (``pool_map_scores``).
+
+The grid is the checkpoint's; the baseline runs on it with its own smoothing (``baseline.grid_sigma``),
+so both models see the same tiles and the same GT lines. Writes ``real_report.md`` and
+``real_report.json`` into the run folder, the maps under ``maps/<dataset>/<model>/<recording>``.
+
+Everything below ``real_report`` (the entry point) takes plain values; only it reads the config.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from trailtr_pl.errors import ConfigError
+
+CHECKPOINT, BASELINE = "checkpoint", "rule-based"
+# Tile metrics shown in the tables (CenterlineAP keys), with their column names.
+TILE_COLUMNS = (("AP", "AP"), ("AP@0.5", "AP@0.5"), ("AP@1.0", "AP@1.0"), ("AP@1.5", "AP@1.5"),
+                ("AP_directed", "directed AP"))
+
+
+@dataclass(frozen=True)
+class DatasetEntry:
+    """One entry of ``datasets``: its name, its split specs as ``prepare_dataset`` takes them, and what it is."""
+
+    name: str
+    splits: dict[str, Any]
+    source: str
+
+
+def dataset_presets(conf_dir: Path) -> list[str]:
+    """The presets of ``conf_dir/dataset`` that ``resolve_dataset`` can read (no defaults list)."""
+    from omegaconf import OmegaConf
+
+    return sorted(p.stem for p in (conf_dir / "dataset").glob("*.yaml") if "defaults" not in OmegaConf.load(p))
+
+
+def resolve_dataset(entry: str, *, data_root: str, conf_dir: Path, key: str = "datasets") -> DatasetEntry:
+    """A ``datasets`` entry: the name of a preset in ``conf_dir/dataset`` (its ``${paths.data_root}``
+    resolved to ``data_root``), or a trail dataset folder (or a folder of them), used as is for every split."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    text = str(entry)
+    preset = conf_dir / "dataset" / f"{text}.yaml"
+    if "/" not in text and "\\" not in text and preset.is_file():
+        node = OmegaConf.load(preset)
+        if "defaults" in node:
+            raise ConfigError(f"{key}: preset {text!r} ({preset}) composes other configs (a defaults list), which "
+                              f"real_report does not read; prepare it (python -m trailtr_pl.prepare dataset={text}) "
+                              f"and give the cache folder instead")
+        try:
+            resolved = OmegaConf.to_container(OmegaConf.create({"paths": {"data_root": str(data_root)},
+                                                               "dataset": node}), resolve=True)["dataset"]
+        except OmegaConfBaseException as error:
+            raise ConfigError(f"{key}: preset {text!r} ({preset}) cannot be resolved here: "
+                              f"{str(error).splitlines()[0]} (real_report reads presets that need only "
+                              f"paths.data_root, as the real ones do; prepare any other, python -m "
+                              f"trailtr_pl.prepare dataset={text}, and give its cache folder)") from None
+        return DatasetEntry(name=str(resolved.get("name", text)), splits=dict(resolved.get("splits") or {}),
+                            source=f"preset {text} ({data_root}/{text})")
+    folder = Path(text).expanduser()
+    if not folder.is_dir():
+        what = "is a file, not a folder" if folder.exists() else "does not exist"
+        raise ConfigError(f"{key}: {text!r} is neither a dataset preset ({', '.join(dataset_presets(conf_dir))}) "
+                          f"nor a trail dataset folder: {folder.resolve()} {what}")
+    path = str(folder.resolve())
+    return DatasetEntry(name=folder.resolve().name, splits={s: {"path": path} for s in ("train", "val", "test")},
+                        source=f"folder {path}")
+
+
+def pool_map_scores(scores: Sequence[Mapping[str, float]]) -> dict[str, float]:
+    """The map scores of several recordings as those of one map of all of them: precision weighted by
+    predicted length, recall by (driven) GT length, topology precision / recall by predicted / GT links
+    (recordings without links leave them out), F1s of the pooled values, lengths and counts summed."""
+    from trailtr_pl.mapping.map_metric import f1_score
+
+    def weighted(value: str, weight: str, empty: float) -> float:
+        pairs = [(s[value], s[weight]) for s in scores if s[weight] > 0 and math.isfinite(s[value])]
+        total = sum(w for _, w in pairs)
+        return sum(v * w for v, w in pairs) / total if total > 0 else empty
+
+    pooled = {key: float(sum(s[key] for s in scores))
+              for key in ("pred_km", "gt_km", "pred_lanes", "gt_lanes", "pred_links", "gt_links")}
+    # As map_metrics: no length gives a share of 0, no links NaN.
+    pooled["precision"] = weighted("precision", "pred_km", 0.0)
+    pooled["recall"] = weighted("recall", "gt_km", 0.0)
+    pooled["topo_precision"] = weighted("topo_precision", "pred_links", float("nan"))
+    pooled["topo_recall"] = weighted("topo_recall", "gt_links", float("nan"))
+    pooled["f1"] = f1_score(pooled["precision"], pooled["recall"])
+    pooled["topo_f1"] = f1_score(pooled["topo_precision"], pooled["topo_recall"])
+    return pooled
+
+
+def score_row(dataset: str, model: str, tiles: Mapping[str, float], map_scores: Mapping[str, float] | None,
+              **extra: Any) -> dict[str, Any]:
+    """One table row: the tile metrics and the map scores (None: no map score) of one model on one dataset
+    or recording."""
+    row: dict[str, Any] = {"dataset": dataset, "model": model, **extra, "tiles": int(tiles["tiles"]),
+                           "tiles_with_gt": int(tiles["tiles_with_gt"]), "num_gt": int(tiles["num_gt"])}
+    row.update({key: _finite(tiles[key]) for key in tiles if key.startswith("AP")})
+    for key in ("precision", "recall", "f1", "topo_precision", "topo_recall", "topo_f1", "pred_km", "gt_km"):
+        row[f"map_{key}"] = None if map_scores is None else _finite(map_scores[key])
+    return row
+
+
+def _finite(value: float) -> float | None:
+    return None if value is None or not math.isfinite(float(value)) else float(value)
+
+
+def _ap(row: Mapping[str, Any], key: str) -> str:
+    return "–" if row["num_gt"] == 0 or row[key] is None else f"{100 * row[key]:.1f}"
+
+
+def _f1(value: float | None) -> str:
+    return "–" if value is None else f"{value:.3f}"
+
+
+def summary_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Markdown: one row per dataset and model, tile AP (%) and map scores."""
+    header = ["dataset", "model", "tiles (GT lines)", *(name for _, name in TILE_COLUMNS), "map P", "map R",
+              "map F1", "topology F1", "map km (driven GT km)"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        km = "–" if row["map_pred_km"] is None else f"{row['map_pred_km']:.2f} ({row['map_gt_km']:.2f})"
+        cells = [row["dataset"], row["model"], f"{row['tiles']} ({row['num_gt']})",
+                 *(_ap(row, key) for key, _ in TILE_COLUMNS), _f1(row["map_precision"]), _f1(row["map_recall"]),
+                 _f1(row["map_f1"]), _f1(row["map_topo_f1"]), km]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    return "\n".join(lines)
+
+
+def recording_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Markdown: one row per recording and model (AP '–' where a recording has no GT line in its tiles)."""
+    header = ["dataset", "recording", "model", "tiles (GT lines)", "AP", "directed AP", "map F1", "topology F1"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        cells = [row["dataset"], row["recording"], row["model"], f"{row['tiles']} ({row['num_gt']})",
+                 _ap(row, "AP"), _ap(row, "AP_directed"), _f1(row["map_f1"]), _f1(row["map_topo_f1"])]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    return "\n".join(lines)
+
+
+def differences(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Per dataset with both models: checkpoint minus baseline in AP (points) and map F1."""
+    by = {(row["dataset"], row["model"]): row for row in rows}
+    lines = []
+    for dataset in dict.fromkeys(row["dataset"] for row in rows):
+        learned, rule = by.get((dataset, CHECKPOINT)), by.get((dataset, BASELINE))
+        if learned is None or rule is None or learned["AP"] is None or rule["AP"] is None:
+            continue
+        f1 = ("map F1 –" if learned["map_f1"] is None or rule["map_f1"] is None
+              else f"map F1 {learned['map_f1'] - rule['map_f1']:+.3f}")
+        lines.append(f"- {dataset}: checkpoint minus rule-based: AP {100 * (learned['AP'] - rule['AP']):+.1f} "
+                     f"points, {f1}")
+    return lines
+
+
+def report_markdown(record: Mapping[str, Any]) -> str:
+    """The whole report: summary table, differences, per-recording table and what was run."""
+    parts = [f"# Real-data report ({record['split']} split)", "", summary_table(record["rows"])]
+    if diff := differences(record["rows"]):
+        parts += ["", *diff]
+    parts += ["", "Per recording:", "", recording_table(record["recordings"])]
+    if record["map_errors"]:
+        parts += ["", "Recordings without a map score:", *(f"- {e}" for e in record["map_errors"])]
+    inference = json.dumps(record["inference"]) if record["inference"] else "as trained"
+    model = (f"Checkpoint {record['ckpt']} (inference {inference}), on its grid" if record["ckpt"]
+             else "No checkpoint: the rule-based baseline alone, on the config's grid")
+    grid = record["grid"]
+    baseline = (f"; the rule-based baseline with its smoothing sigma {record['baseline_grid_sigma']} cells"
+                if record["baseline_grid_sigma"] is not None else "")
+    parts += ["", f"Tile AP in %, over the evaluation tiles of each dataset; map scores of one map per recording "
+                  f"(score threshold {record['map']['score_threshold']}), pooled per dataset. {model}: tiles "
+                  f"{grid['tile_width_m']:g} m x {grid['tile_height_m']:g} m at {grid['resolution_m']:g} m, "
+                  f"{grid['bins']} bins{' + speed' if grid['speed_channel'] else ''}{baseline}."]
+    return "\n".join(parts) + "\n"
+
+
+def write_report(folder: Path, record: Mapping[str, Any], text: str) -> tuple[Path, Path]:
+    """``real_report.md`` and ``real_report.json`` in ``folder`` (each written whole, then renamed)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = folder / "real_report.md", folder / "real_report.json"
+    for path, content in zip(paths, (text, json.dumps(record, indent=2, allow_nan=False) + "\n"), strict=True):
+        staging = path.with_name(f".{path.name}.tmp")
+        staging.write_text(content)
+        staging.replace(path)
+    return paths
+
+
+def _check_settings(cfg: Any) -> tuple[str, list[str]]:
+    """The checks that need no data: split, datasets, models, map and metric settings."""
+    from omegaconf import OmegaConf
+
+    from trailtr_pl.settings import boolean, check_grid, check_loader, choice, integer, number
+
+    check_grid(cfg)
+    check_loader(cfg)
+    split = choice(cfg, "split", ("val", "test"))
+    choice(cfg, "device", ("auto", "cpu", "cuda"))
+    boolean(cfg, "progress")
+    datasets = OmegaConf.to_container(cfg.datasets, resolve=True) if OmegaConf.is_config(cfg.datasets) else None
+    if not isinstance(datasets, list) or not datasets or not all(isinstance(d, str) and d for d in datasets):
+        raise ConfigError(f"datasets={cfg.datasets!r}: expected a non-empty list of dataset presets or folders, "
+                          f"e.g. datasets=[av2,commonroad]")
+    if not cfg.get("ckpt") and not boolean(cfg, "baseline_enabled"):
+        raise ConfigError("ckpt: missing and baseline_enabled=false: nothing to evaluate; pass ckpt=PATH")
+    if boolean(cfg, "baseline_enabled") and cfg.baseline.get("criterion") is not None:
+        raise ConfigError(f"baseline: {cfg.baseline.net.get('_target_')} is a learned model (it has a criterion); "
+                          f"the baseline must be a rule-based config, model@baseline=rule_based")
+    number(cfg, "baseline.grid_sigma", minimum=0.0, allow_none=True)
+    number(cfg, "map.stride_fraction", minimum=0.0, strict=True)
+    number(cfg, "map.score_threshold", minimum=0.0)
+    number(cfg, "map.block_m", minimum=0.0, strict=True)
+    integer(cfg, "map.batch_size", minimum=1)
+    integer(cfg, "map.trail_chunk_rows", minimum=1)
+    for key in ("tol_m", "max_angle_deg", "end_window_m", "slack_m", "min_support_fraction"):
+        number(cfg, f"metric.{key}", minimum=0.0)
+    boolean(cfg, "metric.supported_only")
+    return split, datasets
+
+
+@dataclass(frozen=True)
+class ReportModel:
+    label: str
+    net: Any
+    grid: Any
+    model_id: str
+
+
+def _models(cfg: Any) -> list[ReportModel]:
+    """The checkpoint (with the ``inference`` overrides) and the baseline on its grid (or the config's)."""
+    from omegaconf import OmegaConf
+
+    from trailtr_pl.checkpoint import inference_overrides, load_trained
+    from trailtr_pl.config import grid_from_config, instantiate_with_grid
+
+    models = []
+    if cfg.get("ckpt"):
+        net, grid, model_id = load_trained(cfg.ckpt, inference_overrides(cfg))
+        models.append(ReportModel(CHECKPOINT, net, grid, model_id))
+    if cfg.baseline_enabled:
+        grid = models[0].grid if models else grid_from_config(cfg)
+        if cfg.baseline.get("grid_sigma") is not None:
+            grid = replace(grid, sigma=float(cfg.baseline.grid_sigma))
+        net_cfg = {k: v for k, v in OmegaConf.to_container(cfg.baseline.net, resolve=True).items() if k != "grid"}
+        digest = hashlib.sha1(json.dumps(net_cfg, sort_keys=True).encode()).hexdigest()[:12]
+        models.append(ReportModel(BASELINE, instantiate_with_grid(net_cfg, grid).eval(), grid,
+                                  f"config:{net_cfg['_target_']}:{digest}"))
+    return models
+
+
+def real_report(cfg: Any) -> dict[str, Any]:
+    """Entry point: every dataset of ``datasets`` prepared first (a missing one fails before any work),
+    then tile AP and per-recording maps of every model, printed and written as the report."""
+    import torch
+
+    from trailtr_pl.checkpoint import inference_overrides
+    from trailtr_pl.config import CONF_DIR
+    from trailtr_pl.dataset_cache import prepare_dataset
+    from trailtr_pl.errors import DatasetConfigError
+    from trailtr_pl.evaluate import check_ground_truth, score_tiles, split_loader
+    from trailtr_pl.evaluate_map import metric_settings, score_map
+    from trailtr_pl.evaluation import format_results
+    from trailtr_pl.format import META_FILE, read_meta
+    from trailtr_pl.mapping.store import safe_component
+    from trailtr_pl.predict import MapModel, build_maps, output_plan, settings_on_grid
+
+    began = time.perf_counter()
+    split, names = _check_settings(cfg)
+    output_dir = Path(cfg.paths.output_dir)
+    entries = [resolve_dataset(name, data_root=str(cfg.paths.data_root), conf_dir=CONF_DIR,
+                               key=f"datasets[{k}]") for k, name in enumerate(names)]
+    seen: dict[str, str] = {}
+    for entry in entries:
+        if entry.name in seen:
+            raise ConfigError(f"datasets: two entries are named {entry.name!r} ({seen[entry.name]}; {entry.source})")
+        seen[entry.name] = entry.source
+        if entry.splits.get(split) is None:
+            defined = ", ".join(s for s, spec in entry.splits.items() if spec is not None) or "none"
+            raise ConfigError(f"split={split}: dataset {entry.name!r} ({entry.source}) has no {split} split "
+                              f"(it defines {defined})")
+    folders = {}
+    for entry in entries:
+        folders[entry.name] = prepare_dataset(name=entry.name, splits=entry.splits, cache_dir=cfg.paths.cache_dir,
+                                              only=[split], rebuild=bool(cfg.rebuild))[split]
+        print(f"[real_report] {entry.name}/{split}: {len(folders[entry.name])} recordings ({entry.source})")
+
+    models = _models(cfg)
+    device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
+                          else "cpu")
+    metric = metric_settings(cfg.metric)
+    rows, recording_rows, map_errors = [], [], []
+    for entry in entries:
+        dataset_folders = folders[entry.name]
+        recordings = {read_meta(Path(f) / META_FILE).name: Path(f) for f in dataset_folders}
+        for model in models:
+            where = f"{entry.name}/{split}, {model.label}"
+            print(f"[real_report] {where}: tile AP over {len(recordings)} recordings")
+            loader = split_loader(cfg, model.grid, split, lambda fs=dataset_folders: {split: list(fs)},
+                                  name=entry.name)
+            tiles = score_tiles(model.net.to(device), loader, model.grid, device=device, by_dataset=True,
+                                desc=f"real_report {where}")
+            check_ground_truth(tiles.metrics, where=where)
+            print(format_results(tiles.metrics, title=f"{where}, {int(tiles.metrics['tiles'])} tiles"))
+            mapper = MapModel(net=model.net, model_id=model.model_id, device=device, progress=bool(cfg.progress),
+                              settings=settings_on_grid(model.grid, stride_fraction=float(cfg.map.stride_fraction),
+                                                        block_m=float(cfg.map.block_m),
+                                                        score_threshold=float(cfg.map.score_threshold),
+                                                        batch_size=int(cfg.map.batch_size)))
+            maps_root = output_dir / "maps" / safe_component(entry.name) / safe_component(model.label)
+            plan = output_plan(list(recordings.values()), out=maps_root, subfolders=True)
+            print(f"[real_report] {where}: maps of {len(plan)} recordings -> {maps_root}")
+            build_maps(mapper, plan, trail_chunk_rows=int(cfg.map.trail_chunk_rows))
+            map_scores = {}
+            for (name, folder), (_, out, _) in zip(recordings.items(), plan, strict=True):
+                try:
+                    map_scores[name] = score_map(out, folder, settings=metric,
+                                                 supported_only=bool(cfg.metric.supported_only),
+                                                 min_support_fraction=float(cfg.metric.min_support_fraction))
+                except DatasetConfigError as error:  # a recording without (driven) GT lanes has no map score
+                    map_errors.append(f"{entry.name}/{name} ({model.label}): {error}")
+                    print(f"[real_report] warning: no map score for {entry.name}/{name}: {error}")
+            pooled = pool_map_scores(list(map_scores.values())) if map_scores else None
+            rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings)))
+            for name in recordings:
+                if name in tiles.by_dataset:
+                    recording_rows.append(score_row(entry.name, model.label, tiles.by_dataset[name],
+                                                    map_scores.get(name), recording=name))
+            line = rows[-1]
+            print(f"[real_report] {where}: AP {100 * line['AP']:.1f}, map F1 {_f1(line['map_f1'])}, "
+                  f"topology F1 {_f1(line['map_topo_f1'])}")
+
+    grid = models[0].grid
+    record = {"split": split, "ckpt": str(cfg.ckpt) if cfg.get("ckpt") else None,
+              "inference": inference_overrides(cfg), "grid": grid.to_dict(),
+              "baseline_grid_sigma": next((m.grid.sigma for m in models if m.label == BASELINE), None),
+              "datasets": [{"name": e.name, "source": e.source, "recordings": [str(f) for f in folders[e.name]]}
+                           for e in entries],
+              "map": {key: cfg.map[key] for key in cfg.map}, "metric": {key: cfg.metric[key] for key in cfg.metric},
+              "rows": rows, "recordings": recording_rows, "map_errors": map_errors,
+              "wall_seconds": round(time.perf_counter() - began, 1)}
+    text = report_markdown(record)
+    print(text)
+    markdown, data = write_report(output_dir, record, text)
+    print(f"[real_report] {record['wall_seconds']:.0f} s; report written to {markdown} and {data}")
+    return record
+
+
+def _main() -> None:
+    from trailtr_pl.cli import hydra_entry
+
+    hydra_entry("real_report", real_report)
+
+
+if __name__ == "__main__":
+    _main()

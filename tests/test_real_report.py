@@ -1,0 +1,164 @@
+"""``real_report``: a checkpoint and the rule-based baseline, tile AP and map F1 per dataset and recording,
+with the figures of ``evaluate``, ``predict`` and ``evaluate_map`` run on their own (issue 15, item 4)."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from conftest import SHARED
+from hydra_overrides import SMALL_TILE
+from test_evaluate import checkpoint  # noqa: F401  (the tiny trained checkpoint fixture)
+from test_mapping_predict import _dataset
+from test_predict_outputs import _road
+from trailtr_pl.errors import ConfigError
+from trailtr_pl.real_report import pool_map_scores, real_report, recording_table, summary_table
+
+QUIET = ["progress=false", "logger=none"]
+
+
+def _direct_map_scores(compose_cfg, folder: Path, out: Path, model: list[str]) -> dict[str, float]:
+    """``predict`` then ``evaluate_map`` of one recording, as a user would run them."""
+    from trailtr_pl import evaluate_map, predict
+
+    predict.run(compose_cfg([*model, "dataset=folder", f"dataset.path={folder}", f"out={out}", "split=val",
+                             *QUIET, *SMALL_TILE], config_name="predict"))
+    return evaluate_map.run(compose_cfg([f"pred={out}", f"gt={folder}", f"out={out.parent / (out.name + '.json')}"],
+                                        config_name="evaluate_map"))
+
+
+def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path):  # noqa: F811
+    """Two small datasets (two roads; the second of them alone), the tiny checkpoint with an inference override and
+    the baseline: every row is what evaluate, or predict + evaluate_map, give on their own."""
+    from trailtr_pl.evaluate import evaluate
+
+    roads = tmp_path / "roads"
+    _road(roads / "a", name="short", offset=200.0)
+    single = _dataset(roads / "b")  # named "road"
+    inference = "+inference.ridge_search_m=1.5"
+    cfg = compose_cfg([f"ckpt={checkpoint}", f"datasets=[{roads},{single}]", inference, *QUIET, *SMALL_TILE],
+                      config_name="real_report")
+    record = real_report(cfg)
+    out = Path(cfg.paths.output_dir)
+    assert json.loads((out / "real_report.json").read_text())["rows"] == record["rows"]
+    markdown = (out / "real_report.md").read_text()
+    assert record["inference"] == {"ridge_search_m": 1.5}
+
+    # One row per dataset x model, one per recording x model.
+    assert [(r["dataset"], r["model"]) for r in record["rows"]] == [
+        ("roads", "checkpoint"), ("roads", "rule-based"), ("b", "checkpoint"), ("b", "rule-based")]
+    assert [(r["dataset"], r["recording"], r["model"]) for r in record["recordings"]] == [
+        ("roads", "short", "checkpoint"), ("roads", "road", "checkpoint"), ("roads", "short", "rule-based"),
+        ("roads", "road", "rule-based"), ("b", "road", "checkpoint"), ("b", "road", "rule-based")]
+    assert summary_table(record["rows"]) in markdown and recording_table(record["recordings"]) in markdown
+    rows = {(r["dataset"], r["model"]): r for r in record["rows"]}
+
+    # Tile AP: evaluate itself, with the same inference override; the baseline on the checkpoint's grid
+    # (bins=4 and the small tiles it was trained with), which evaluate model=rule_based bins=4 also builds.
+    learned = evaluate(compose_cfg([f"ckpt={checkpoint}", "dataset=folder", f"dataset.path={roads}", inference,
+                                    *SMALL_TILE], config_name="evaluate"))
+    rule = evaluate(compose_cfg(["model=rule_based", "bins=4", "dataset=folder", f"dataset.path={roads}",
+                                 *SMALL_TILE], config_name="evaluate"))
+    assert rule["AP"] > 0
+    for label, direct in (("checkpoint", learned), ("rule-based", rule)):
+        row = rows[("roads", label)]
+        for key in ("AP", "AP@0.5", "AP@1.0", "AP@1.5", "AP_directed", "AP_masked"):
+            assert row[key] == pytest.approx(direct[key]), (label, key)
+        assert (row["tiles"], row["num_gt"], row["recordings"]) == (direct["tiles"], direct["num_gt"], 2)
+        # The per-recording tiles add up to the dataset's.
+        per = [r for r in record["recordings"] if r["dataset"] == "roads" and r["model"] == label]
+        assert sum(r["tiles"] for r in per) == row["tiles"] and sum(r["num_gt"] for r in per) == row["num_gt"]
+
+    # Map scores: predict + evaluate_map of the one-recording dataset, for each model.
+    for label, model in (("checkpoint", [f"ckpt={checkpoint}", inference]),
+                         ("rule-based", ["model=rule_based", "bins=4"])):
+        direct = _direct_map_scores(compose_cfg, single, tmp_path / "direct" / label, model)
+        row = rows[("b", label)]
+        for key in ("precision", "recall", "f1", "topo_f1", "pred_km", "gt_km"):
+            if math.isnan(direct[key]):
+                assert row[f"map_{key}"] is None, (label, key)
+            else:
+                assert row[f"map_{key}"] == pytest.approx(direct[key]), (label, key)
+        [same] = [r for r in record["recordings"] if r["dataset"] == "roads" and r["recording"] == "road"
+                  and r["model"] == label]
+        assert same["map_f1"] == pytest.approx(row["map_f1"])  # the same recording in the two-road dataset
+    assert rows[("b", "rule-based")]["map_f1"] > 0.3
+    assert (out / "maps" / "roads" / "checkpoint" / "short" / "lanes.geojson").is_file()
+
+
+def test_pooled_map_scores_are_those_of_one_map():
+    a = {"precision": 0.5, "recall": 1.0, "topo_precision": 1.0, "topo_recall": float("nan"), "pred_km": 2.0,
+         "gt_km": 1.0, "pred_lanes": 3.0, "gt_lanes": 2.0, "pred_links": 1.0, "gt_links": 0.0}
+    b = {"precision": 1.0, "recall": 0.5, "topo_precision": 0.0, "topo_recall": 0.5, "pred_km": 1.0,
+         "gt_km": 3.0, "pred_lanes": 1.0, "gt_lanes": 4.0, "pred_links": 1.0, "gt_links": 2.0}
+    pooled = pool_map_scores([a, b])
+    assert pooled["precision"] == pytest.approx(2 / 3)  # (1 + 1) matched of 3 predicted km
+    assert pooled["recall"] == pytest.approx(2.5 / 4)   # (1 + 1.5) matched of 4 GT km
+    assert pooled["f1"] == pytest.approx(2 * (2 / 3) * 0.625 / (2 / 3 + 0.625))
+    assert pooled["topo_precision"] == pytest.approx(0.5) and pooled["topo_recall"] == pytest.approx(0.5)
+    assert (pooled["pred_km"], pooled["gt_lanes"], pooled["gt_links"]) == (3.0, 6.0, 2.0)
+
+
+def test_a_missing_dataset_is_a_clear_error_before_any_work(compose_cfg, tiny_town, tmp_path):
+    missing = tmp_path / "no_such_recordings"
+    cfg = compose_cfg([f"datasets=[{tiny_town},{missing}]", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match=rf"datasets\[1\]: .*neither a dataset preset .*{re.escape(str(missing))} "
+                                          rf"does not exist"):
+        real_report(cfg)
+    assert not (Path(cfg.paths.output_dir) / "maps").exists()
+
+    from trailtr_pl.sources.errors import RawDataNotFoundError
+
+    cfg = compose_cfg(["datasets=[commonroad]", f"paths.data_root={tmp_path / 'raw'}", *QUIET],
+                      config_name="real_report")
+    with pytest.raises(RawDataNotFoundError, match=re.escape(str(tmp_path / "raw" / "commonroad"))):
+        real_report(cfg)
+
+    cfg = compose_cfg(["datasets=[sim_organic]", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match="preset 'sim_organic' .* cannot be resolved here: .*sensor_source"):
+        real_report(cfg)
+    cfg = compose_cfg(["baseline_enabled=false", f"datasets=[{tiny_town}]", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match="nothing to evaluate"):
+        real_report(cfg)
+
+
+@pytest.mark.skipif(not (SHARED / "data" / "real").is_dir(), reason="no shared real samples (../shared/data/real)")
+def test_shared_real_samples_with_the_baseline(compose_cfg, tmp_path):
+    """The default presets on one recording of each shared sample (kept short), rule-based only: no
+    trained checkpoint is at hand in the tests."""
+    real = SHARED / "data" / "real"
+    root = tmp_path / "raw"
+    (root / "av2").mkdir(parents=True)
+    (root / "commonroad").mkdir()
+    log = min((p for p in (real / "av2").iterdir() if p.is_dir()),
+              key=lambda p: sum(f.stat().st_size for f in p.rglob("*") if f.is_file()))
+    shutil.copytree(log, root / "av2" / log.name)  # a copy: the converters do not follow folder links
+    shutil.copy(real / "commonroad" / "USA_Lanker-1_1_T-1.xml", root / "commonroad")
+    cfg = compose_cfg([f"paths.data_root={root}", "data.resolution_m=0.5", "data.num_workers=0",
+                       "data.persistent_workers=false", "data.pin_memory=false", *QUIET], config_name="real_report")
+    record = real_report(cfg)
+    assert [(r["dataset"], r["model"], r["recordings"]) for r in record["rows"]] == [
+        ("av2", "rule-based", 1), ("commonroad", "rule-based", 1)]
+    for row in record["rows"]:
+        assert row["num_gt"] > 0 and 0.0 <= row["AP"] <= 1.0 and row["map_f1"] is not None
+    markdown = (Path(cfg.paths.output_dir) / "real_report.md").read_text()
+    assert "| commonroad | rule-based |" in markdown and "No checkpoint" in markdown
+
+
+def test_the_command_names_a_missing_folder_in_one_error_line(tmp_path):
+    import subprocess
+    import sys
+
+    missing = tmp_path / "converted" / "my_city"
+    result = subprocess.run([sys.executable, "-m", "trailtr_pl.real_report", f"datasets=[av2,{missing}]",
+                             f"hydra.run.dir={tmp_path / 'run'}", f"paths.cache_dir={tmp_path / 'cache'}"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    [line] = [text for text in result.stderr.splitlines() if text.startswith("error:")]
+    assert "datasets[1]" in line and str(missing) in line
