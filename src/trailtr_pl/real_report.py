@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
@@ -80,7 +81,7 @@ def resolve_dataset(entry: str, *, data_root: str, conf_dir: Path, key: str = "d
                               f"paths.data_root, as the real ones do; prepare any other, python -m "
                               f"trailtr_pl.prepare dataset={text}, and give its cache folder)") from None
         return DatasetEntry(name=str(resolved.get("name", text)), splits=dict(resolved.get("splits") or {}),
-                            source=f"preset {text} ({data_root}/{text})")
+                            source=f"preset {text} ({os.path.normpath(Path(data_root) / text)})")
     folder = Path(text).expanduser()
     if not folder.is_dir():
         what = "is a file, not a folder" if folder.exists() else "does not exist"
