@@ -11,7 +11,6 @@ import shlex
 import signal
 import subprocess
 import time
-from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -23,35 +22,11 @@ from lightning.pytorch.utilities.exceptions import SIGTERMException
 from omegaconf import DictConfig
 
 from trailtr_pl.checkpoint import load_checkpoint
-from trailtr_pl.config import CONF_DIR, grid_from_config, instantiate_with_grid, run_config
-from trailtr_pl.config import build_datamodule as build_data
-from trailtr_pl.dataset_cache import prepare_from_config
+from trailtr_pl.config import CONF_DIR, grid_from_config, run_config
 from trailtr_pl.errors import RunInterrupted
-from trailtr_pl.grid import GridSpec
 from trailtr_pl.interrupt import stop_on_signals, stop_requested
 from trailtr_pl.settings import check_train
-
-
-def build_datamodule(cfg: DictConfig, grid: GridSpec | None = None) -> L.LightningDataModule:
-    """The DataModule of ``cfg.data`` on ``grid`` (default: the config's), which prepares ``cfg.dataset`` in
-    ``prepare_data``."""
-    return build_data(cfg, grid or grid_from_config(cfg), prepare_fn=partial(prepare_from_config, cfg))
-
-
-def build_module(cfg: DictConfig, grid: GridSpec | None = None) -> L.LightningModule:
-    """The LightningModule: network, criterion and metric all on the run's one ``grid`` (default: the config's)."""
-    grid = grid or grid_from_config(cfg)
-    # Plain containers (not ListConfig) in hyperparameters keep checkpoints loadable with weights_only=True.
-    return instantiate_with_grid(cfg.module, grid, net=instantiate_with_grid(cfg.model.net, grid),
-                                 criterion=instantiate_with_grid(cfg.model.criterion, grid))
-
-
-def build_callbacks(cfg: DictConfig) -> list[L.Callback]:
-    return [instantiate(spec) for spec in (cfg.get("callbacks") or {}).values() if spec is not None]
-
-
-def build_loggers(cfg: DictConfig) -> list[Any]:
-    return [instantiate(spec) for spec in (cfg.get("logger") or {}).values() if spec is not None]
+from trailtr_pl.training_setup import build_callbacks, build_loggers, build_module, build_training_datamodule
 
 
 def git_commit() -> str:
@@ -104,7 +79,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
     output_dir.mkdir(parents=True, exist_ok=True)
     L.seed_everything(cfg.seed, workers=True)
 
-    datamodule = build_datamodule(cfg, grid)
+    datamodule = build_training_datamodule(cfg, grid)
     module = build_module(cfg, grid)
     module.run_config = run_config(cfg)
     loggers = build_loggers(cfg)

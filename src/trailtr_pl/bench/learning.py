@@ -76,8 +76,13 @@ def main(argv: list[str]) -> None:
     from hydra.utils import instantiate
     from omegaconf import open_dict
 
-    from trailtr_pl.config import CONF_DIR
-    from trailtr_pl.train import build_callbacks, build_datamodule, build_loggers, build_module, run_config
+    from trailtr_pl.config import CONF_DIR, run_config
+    from trailtr_pl.training_setup import (
+        build_callbacks,
+        build_loggers,
+        build_module,
+        build_training_datamodule,
+    )
 
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench learning")
     parser.add_argument("--experiment", default="quickstart")
@@ -95,7 +100,7 @@ def main(argv: list[str]) -> None:
             cfg.paths.output_dir = str(out)
         HydraConfig.instance().set_config(cfg)
         L.seed_everything(cfg.seed, workers=True)
-        datamodule = build_datamodule(cfg)
+        datamodule = build_training_datamodule(cfg)
         baseline = None
         if not args.no_baseline:
             start = time.perf_counter()

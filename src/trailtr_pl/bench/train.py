@@ -22,7 +22,7 @@ def main(argv: list[str]) -> None:
     from omegaconf import open_dict
 
     from trailtr_pl.config import CONF_DIR
-    from trailtr_pl.train import build_datamodule, build_module
+    from trailtr_pl.training_setup import build_module, build_training_datamodule
 
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench train")
     parser.add_argument("--experiment", default="quickstart")
@@ -35,7 +35,7 @@ def main(argv: list[str]) -> None:
     with open_dict(cfg):
         cfg.hydra.runtime.output_dir = out
     HydraConfig.instance().set_config(cfg)
-    datamodule = build_datamodule(cfg)
+    datamodule = build_training_datamodule(cfg)
     module = build_module(cfg)
     profiler = SimpleProfiler(dirpath=out, filename="profile")
     trainer: L.Trainer = instantiate(cfg.trainer, max_steps=args.steps, limit_val_batches=0, logger=False,
