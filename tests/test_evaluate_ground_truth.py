@@ -8,7 +8,8 @@ import pytest
 
 from hydra_overrides import SMALL_TILE
 from trailtr_pl.errors import DatasetConfigError
-from trailtr_pl.evaluate import check_ground_truth, evaluate, format_results
+from trailtr_pl.evaluate import evaluate
+from trailtr_pl.evaluation import check_ground_truth, format_results
 from trailtr_pl.format import read_dataset, write_dataset
 
 

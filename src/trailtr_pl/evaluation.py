@@ -1,13 +1,21 @@
-"""Tile-level evaluation shared by ``evaluate`` and ``tune_rule_based``: the reported metric, the
-predictions of a batch in tile metres, and the printed table."""
+"""Tile-level evaluation shared by ``evaluate``, ``tune_rule_based`` and ``bench learning``: the reported
+metric, the predictions of a batch in tile metres, the printed table, and a whole evaluation of a
+composed ``evaluate`` config (``evaluate_split``, then ``report_evaluation`` for its files)."""
 
 from __future__ import annotations
 
+import json
+import sys
+import time
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
 from typing import Any
 
 import torch
 from torch import nn
 
+from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
 from trailtr_pl.model.postprocess import predictions_in_metres
@@ -40,3 +48,130 @@ def format_results(results: dict[str, float], title: str) -> str:
     gt_tiles = f" in {int(results['tiles_with_gt'])} of {int(results['tiles'])} tiles" if "tiles_with_gt" in results else ""
     lines.append(f"GT lines {int(results['num_gt'])}{gt_tiles}, predictions {int(results['num_pred'])}")
     return "\n".join(lines)
+
+
+def tile_ap(pred: dict[str, torch.Tensor], target: dict[str, torch.Tensor]) -> float:
+    """AP of a single tile, to rank tiles for the example drawings."""
+    metric = CenterlineAP(directed=False)
+    metric.update([pred], [target])
+    return float(metric.compute()["AP"])
+
+
+@dataclass
+class SplitEvaluation:
+    """What ``evaluate_split`` measured: the metric's results (plus ``tiles`` and ``tiles_with_gt``), the
+    grid the model ran on, the ranked example tiles (empty unless ``example_tiles``) and the wall time."""
+
+    results: dict[str, float]
+    grid: GridSpec
+    ranked: list[tuple[float, dict[str, Any]]]
+    wall_seconds: float
+
+
+def evaluate_split(cfg: Any) -> SplitEvaluation:
+    """Check the settings, load the model (``ckpt``, whose grid wins over the config's, or the configured
+    rule-based one), and score it on ``cfg.split`` of ``cfg.dataset``; refuses an AP over zero GT lines."""
+    from tqdm import tqdm
+
+    from trailtr_pl.checkpoint import load_model
+    from trailtr_pl.config import build_datamodule
+    from trailtr_pl.dataset_cache import prepare_from_config
+    from trailtr_pl.settings import check_grid, check_loader, check_split, integer
+
+    start = time.perf_counter()
+    check_grid(cfg)
+    check_loader(cfg)
+    check_split(cfg, allowed=("val", "test"))
+    integer(cfg, "example_tiles", minimum=0)
+    integer(cfg, "max_tiles", minimum=1, allow_none=True)
+    output_dir = Path(cfg.paths.output_dir)
+    output_dir.mkdir(parents=True, exist_ok=True)
+    # From ckpt (its grid wins over the current config's), or the configured rule-based model.
+    net, grid, _ = load_model(cfg, app="evaluate", require_ckpt=True)
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    net.to(device)
+
+    split = cfg.split
+    datamodule = build_datamodule(cfg, grid, persistent_workers=False,
+                                  prepare_fn=partial(prepare_from_config, cfg, only=[split]))
+    datamodule.prepare_data()
+    datamodule.setup("validate" if split == "val" else "test")
+    loader = datamodule.val_dataloader() if split == "val" else datamodule.test_dataloader()
+    if not loader:
+        raise DatasetConfigError(f"dataset {cfg.dataset.name!r} has no {split!r} split")
+
+    metric = centerline_metric(grid).to(device)
+    ranked: list[tuple[float, dict[str, Any]]] = []
+    seen = tiles_with_gt = 0
+    with torch.no_grad():
+        for batch in tqdm(loader, desc=f"evaluate {cfg.dataset.name}/{split}", unit="batch"):
+            preds, targets = batch_predictions(net, batch, grid, device)
+            metric.update(preds, targets)
+            if cfg.example_tiles:
+                for i, (pred, target) in enumerate(zip(preds, targets, strict=True)):
+                    ranked.append((tile_ap(pred, target), {"grid": batch["grid"][i].numpy(),
+                                                           "gt": batch["gt_points"][i].numpy(),
+                                                           "pred": {k: v.cpu().numpy() for k, v in pred.items()},
+                                                           "meta": batch["meta"][i]}))
+            seen += len(preds)
+            tiles_with_gt += sum(int(len(lines) > 0) for lines in batch["gt_points"])
+            if cfg.max_tiles is not None and seen >= cfg.max_tiles:
+                break
+    results = {k: float(v) for k, v in metric.compute().items()}
+    results["tiles"], results["tiles_with_gt"] = seen, tiles_with_gt
+    check_ground_truth(results, where=f"{cfg.dataset.name}/{split}")
+    return SplitEvaluation(results, grid, ranked, time.perf_counter() - start)
+
+
+def report_evaluation(cfg: Any, evaluation: SplitEvaluation) -> None:
+    """Print the results table, write ``metrics.json`` into ``cfg.paths.output_dir`` and, with
+    ``example_tiles=N``, PNGs of the N best and N worst tiles."""
+    from omegaconf import OmegaConf
+
+    from trailtr_pl.checkpoint import inference_overrides
+
+    results, grid, output_dir = evaluation.results, evaluation.grid, Path(cfg.paths.output_dir)
+    print(format_results(results, title=f"{cfg.dataset.name}/{cfg.split}, {int(results['tiles'])} tiles"))
+    record = {"metrics": results, "ckpt": cfg.get("ckpt"), "model": cfg.model.net["_target_"] if not cfg.get("ckpt")
+              else "checkpoint", "dataset": cfg.dataset.name, "split": cfg.split, "grid": grid.to_dict(),
+              "inference": inference_overrides(cfg),
+              "wall_seconds": round(evaluation.wall_seconds, 1),
+              "config": OmegaConf.to_container(cfg.dataset, resolve=True)}
+    (output_dir / "metrics.json").write_text(json.dumps(record, indent=2, default=str))
+    if evaluation.ranked:
+        write_examples(evaluation.ranked, int(cfg.example_tiles), output_dir / "tiles", grid.tile_size_m)
+    print(f"[evaluate] metrics written to {output_dir / 'metrics.json'}")
+
+
+def check_ground_truth(results: dict[str, float], *, where: str) -> None:
+    """Refuse an AP without any GT line (it is 0 whatever the model does); warn when most tiles have none."""
+    tiles, with_gt = int(results["tiles"]), int(results["tiles_with_gt"])
+    if results["num_gt"] == 0:
+        raise DatasetConfigError(f"{where}: no ground-truth lane in any of its {tiles} tiles, so AP would be 0 "
+                                 f"whatever the model predicts. Does the dataset have lanes.geojson, and do its "
+                                 f"trails drive on those lanes (same frame, yaw-matched)? Lanes without trail "
+                                 f"support are dropped (data.min_support_fraction)")
+    if with_gt < tiles / 2:
+        print(f"warning: {where}: only {with_gt} of {tiles} tiles have a ground-truth lane; the AP describes "
+              f"those few (are the trails on their lanes?)", file=sys.stderr)
+
+
+def write_examples(ranked: list[tuple[float, dict[str, Any]]], count: int, folder: Path,
+                   tile_size: tuple[float, float]) -> None:
+    import matplotlib.pyplot as plt
+
+    from trailtr_pl.visualise import draw_predictions
+
+    folder.mkdir(parents=True, exist_ok=True)
+    order = sorted(range(len(ranked)), key=lambda i: ranked[i][0])
+    chosen = {"worst": order[:count], "best": order[::-1][:count]}
+    for label, indices in chosen.items():
+        for rank, i in enumerate(indices):
+            ap, tile = ranked[i]
+            figure = draw_predictions(grid=tile["grid"], gt_lines=tile["gt"], pred_lines=tile["pred"]["lines"],
+                                      pred_scores=tile["pred"]["scores"], tile_size_m=tile_size,
+                                      title=f"{label} {rank + 1}: tile {tile['meta'].get('tile_index')} "
+                                            f"of {tile['meta'].get('dataset')}, AP {100 * ap:.1f}")
+            figure.savefig(folder / f"{label}_{rank + 1:02d}.png")
+            plt.close(figure)
+    print(f"[evaluate] {2 * count} example tiles written to {folder}")

@@ -44,17 +44,20 @@ class LearningCurve(L.Callback):
 
 
 def rule_based_ap(experiment: str, overrides: list[str], out: Path) -> dict[str, float]:
-    """AP (%) of the configured rule-based extractor on the experiment's validation tiles, through
-    ``evaluate`` itself (so with every grid setting the baseline is configured with)."""
+    """AP (%) of the configured rule-based extractor on the experiment's validation tiles, evaluated as
+    ``python -m trailtr_pl.evaluate`` does (so with every grid setting the baseline is configured with;
+    its ``metrics.json`` goes to ``out``)."""
     from hydra import compose
     from omegaconf import open_dict
 
-    from trailtr_pl.evaluate import evaluate
+    from trailtr_pl.evaluation import evaluate_split, report_evaluation
 
     cfg = compose("evaluate", overrides=[f"experiment={experiment}", *overrides, "model=rule_based"])
     with open_dict(cfg):
         cfg.paths.output_dir = str(out)
-    return {key: 100 * value for key, value in evaluate(cfg).items() if key in _COLUMNS}
+    evaluation = evaluate_split(cfg)
+    report_evaluation(cfg, evaluation)
+    return {key: 100 * value for key, value in evaluation.results.items() if key in _COLUMNS}
 
 
 def format_table(rows: list[dict[str, float]], baseline: dict[str, float] | None) -> str:
