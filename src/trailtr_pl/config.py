@@ -41,14 +41,20 @@ def grid_sigma_note(cfg: Any) -> str | None:
 GRID_CONFIG_KEYS = {"bins": "bins", "speed_channel": "speed_channel", "sigma": "sigma"}
 
 
+def grid_config_keys() -> dict[str, str]:
+    """The config key a user sets for each GridSpec field (``resolution_m`` -> ``data.resolution_m``)."""
+    from trailtr_pl.grid import GRID_FIELDS
+
+    return {f: GRID_CONFIG_KEYS.get(f, f"data.{f}") for f in GRID_FIELDS}
+
+
 def grid_from_config(cfg: Any) -> Any:
     """The run's ``GridSpec``, built once from the ``grid`` node (older configs without one: from ``data``)."""
     from trailtr_pl.grid import GRID_FIELDS, GridSpec
 
     node = cfg.get("grid") if "grid" in cfg else None
     values = node if node is not None else cfg.data
-    keys = {f: GRID_CONFIG_KEYS.get(f, f"data.{f}") for f in GRID_FIELDS}
-    return GridSpec.from_mapping({k: values[k] for k in GRID_FIELDS if k in values}, keys=keys)
+    return GridSpec.from_mapping({k: values[k] for k in GRID_FIELDS if k in values}, keys=grid_config_keys())
 
 
 def instantiate_with_grid(node: Any, grid: Any, **kwargs: Any) -> Any:

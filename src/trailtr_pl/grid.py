@@ -82,12 +82,13 @@ class GridSpec:
     num_points: int = 20
 
     def __post_init__(self) -> None:
-        for name in ("tile_width_m", "tile_height_m", "resolution_m", "speed_scale_mps"):
-            _number(name, getattr(self, name), 0.0, strict=True)
+        # In the order the settings checks of the entry points named them before (the first bad one is reported).
         _integer("bins", self.bins, 1)
         if not isinstance(self.speed_channel, bool):
             raise GridValueError("speed_channel", self.speed_channel, "true or false")
         _number("sigma", self.sigma, 0.0, strict=False)
+        for name in ("tile_width_m", "tile_height_m", "resolution_m", "speed_scale_mps"):
+            _number(name, getattr(self, name), 0.0, strict=True)
         if self.normalise not in NORMALISE:
             raise GridValueError("normalise", self.normalise, f"one of {', '.join(NORMALISE)}")
         _number("min_speed_mps", self.min_speed_mps, 0.0, strict=False)

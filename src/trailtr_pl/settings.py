@@ -14,8 +14,6 @@ from typing import Any
 
 from trailtr_pl.errors import ConfigError
 
-NORMALISE = ("none", "log1p")
-
 
 def _raw(cfg: Any, key: str) -> Any:
     """The value at dotted ``key``; an interpolation that fails to resolve is a ConfigError naming it."""
@@ -69,19 +67,18 @@ def choice(cfg: Any, key: str, options: Iterable[str]) -> str:
 
 
 def check_grid(cfg: Any) -> None:
-    """The trail grid and tile settings shared by train, evaluate, predict and show_tiles."""
-    integer(cfg, "bins", minimum=1)
-    boolean(cfg, "speed_channel")
-    number(cfg, "sigma", minimum=0.0)
-    for key in ("data.tile_width_m", "data.tile_height_m", "data.resolution_m"):
-        number(cfg, key, minimum=0.0, strict=True)
-    choice(cfg, "data.normalise", NORMALISE)
-    number(cfg, "data.min_speed_mps", minimum=0.0)
-    number(cfg, "data.min_footprint_m", minimum=0.0, strict=True, allow_none=True)
-    integer(cfg, "data.num_points", minimum=2)
-    from trailtr_pl.config import grid_from_config
+    """The trail grid and tile settings shared by train, evaluate, predict and show_tiles, checked by the
+    rules of ``GridSpec.__post_init__`` (the one set of them); the error names the key the user sets
+    (``data.resolution_m=0: expected a finite number > 0.0``)."""
+    from trailtr_pl.config import grid_config_keys, grid_from_config
+    from trailtr_pl.grid import GridSpec
 
-    grid_from_config(cfg)  # and every other GridSpec field (data.speed_scale_mps, ...), validated by the GridSpec
+    for key in grid_config_keys().values():
+        _raw(cfg, key)  # a value that cannot be read (a broken interpolation) is an error naming its key
+    grid_from_config(cfg)
+    # The top-level sigma too where the model's own grid_sigma replaces it: a bad value is still an error.
+    if _raw(cfg, "sigma") is not None:
+        GridSpec.from_mapping({"sigma": _raw(cfg, "sigma")})
 
 
 def check_loader(cfg: Any) -> None:
