@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import signal
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -38,13 +38,32 @@ def signal_name(signum: int) -> str:
 
 
 @contextmanager
-def stop_on_signals(signals: Sequence[int] = (signal.SIGTERM, signal.SIGINT), *,
-                    what: str = "run") -> Iterator[None]:
-    """Inside: the first of ``signals`` is recorded (``stop_requested``) instead of acting; restored after."""
-    if threading.current_thread() is not threading.main_thread():  # only the main thread may set handlers
+def _handled_by(handler: Callable[[int, Any], None], signals: Sequence[int], *,
+                reset: Callable[[], None] | None = None) -> Iterator[None]:
+    """Inside: ``handler`` for each of ``signals``; the previous handlers are restored after. Only the
+    main thread may set handlers: elsewhere this does nothing. ``reset`` is called (on the main thread)
+    before the handlers are set and after they are restored."""
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
     previous = {signum: signal.getsignal(signum) for signum in signals}
+    if reset is not None:
+        reset()
+    for signum in signals:
+        signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old if old is not None else signal.SIG_DFL)
+        if reset is not None:
+            reset()
+
+
+@contextmanager
+def stop_on_signals(signals: Sequence[int] = (signal.SIGTERM, signal.SIGINT), *,
+                    what: str = "run") -> Iterator[None]:
+    """Inside: the first of ``signals`` is recorded (``stop_requested``) instead of acting; restored after."""
 
     def request(signum: int, frame: Any) -> None:
         if not _requested:
@@ -53,37 +72,21 @@ def stop_on_signals(signals: Sequence[int] = (signal.SIGTERM, signal.SIGINT), *,
         _requested.append(signum)
         signal.signal(signum, signal.SIG_DFL if signum != signal.SIGINT else signal.default_int_handler)
 
-    _requested.clear()
-    for signum in signals:
-        signal.signal(signum, request)
-    try:
+    with _handled_by(request, signals, reset=_requested.clear):
         yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
-        _requested.clear()
 
 
 @contextmanager
 def raise_on_signals(signals: Sequence[int] = (signal.SIGTERM,)) -> Iterator[None]:
     """Inside: ``signals`` raise RunInterrupted where the program is, so ``finally`` blocks and context
     managers (temporary and staging folders) clean up as they do for Ctrl+C; restored after."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
 
     def interrupt(signum: int, frame: Any) -> None:
         signal.signal(signum, signal.SIG_DFL)  # a second one ends the process at once
         raise RunInterrupted(signum=signum, hint="its temporary folders were removed; run the command again")
 
-    previous = {signum: signal.getsignal(signum) for signum in signals}
-    for signum in signals:
-        signal.signal(signum, interrupt)
-    try:
+    with _handled_by(interrupt, signals):
         yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
 
 
 def save_checkpoint_atomically(trainer: L.Trainer, path: Path) -> Path:
