@@ -21,7 +21,7 @@ from trailtr_pl.data.targets import LaneGraph, tile_targets
 from trailtr_pl.data.tiles import grid_tiles, points_bounds
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.format import find_datasets, read_dataset
-from trailtr_pl.grid import PAPER_GRID
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 
 HISTOGRAM_EDGES = (0, 1, 2, 5, 10, 20, 50, 100, 200)
 
@@ -44,9 +44,10 @@ def summarise_dataset(
     min_support_fraction: float = 0.5,
     yaw_tolerance_deg: float = 30.0,
     max_paths: int = 200,
-    num_points: int = PAPER_GRID.num_points,
+    grid: GridSpec = PAPER_GRID,
 ) -> DatasetSummary:
-    """Support-filter the lanes of one dataset folder and count GT paths on its tile grid.
+    """Support-filter the lanes of one dataset folder and count GT paths on its tile grid (tiles of ``grid``'s
+    size and resolution, paths of ``grid.num_points`` points).
 
     ``max_tiles`` evaluates an evenly spaced subset of the grid (deterministic) to bound the run time.
     """
@@ -61,11 +62,12 @@ def summarise_dataset(
     truncated = 0
     if kept:
         graph = LaneGraph(kept)
-        tiles = grid_tiles(points_bounds(np.concatenate([lane.points for lane in kept])))
+        tiles = grid_tiles(points_bounds(np.concatenate([lane.points for lane in kept])), width_m=grid.tile_width_m,
+                           height_m=grid.tile_height_m, resolution_m=grid.resolution_m)
         if max_tiles is not None and len(tiles) > max_tiles:
             tiles = [tiles[i] for i in np.linspace(0, len(tiles) - 1, max_tiles).round().astype(int)]
         for tile in tiles:
-            gt = tile_targets(graph, tile, num_points=num_points, max_paths=max_paths)
+            gt = tile_targets(graph, tile, num_points=grid.num_points, max_paths=max_paths)
             counts.append(len(gt.points))
             truncated += gt.truncated
     return DatasetSummary(

@@ -18,7 +18,6 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from trailtr_pl.data.raster import bin_upper_edges  # noqa: E402
-from trailtr_pl.grid import PAPER_GRID  # noqa: E402
 from trailtr_pl.visualise import draw_lines  # noqa: E402
 
 
@@ -28,7 +27,7 @@ def _bin_label(j: int, bins: int) -> str:
     return f"bin {j}: ({lower:.0f}°, {upper[j]:.0f}°]"
 
 
-def render_tile(sample: dict[str, Any], *, bins: int, speed_channel: bool = True, resolution_m: float = PAPER_GRID.resolution_m,
+def render_tile(sample: dict[str, Any], *, bins: int, resolution_m: float, speed_channel: bool = True,
                 title: str | None = None) -> Figure:
     """Figure of one sample dict (``trailtr_pl.data.dataset``): density + GT, direction channels, speed."""
     grid = np.asarray(sample["grid"], dtype=np.float32)

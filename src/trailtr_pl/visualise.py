@@ -10,8 +10,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from trailtr_pl.grid import PAPER_GRID  # noqa: E402
-
 
 def draw_lines(ax, lines: np.ndarray, *, color: str, width: float = 1.2, alpha=1.0, arrows: bool = True) -> None:
     """Draw (N, m, 2) polylines in metres with an arrow on each showing the driving direction."""
@@ -27,13 +25,14 @@ def draw_lines(ax, lines: np.ndarray, *, color: str, width: float = 1.2, alpha=1
 
 
 def draw_predictions(*, grid: np.ndarray, gt_lines: np.ndarray, pred_lines: np.ndarray,
-                     pred_scores: np.ndarray | None = None, tile_size_m: tuple[float, float] = PAPER_GRID.tile_size_m,
+                     tile_size_m: tuple[float, float], pred_scores: np.ndarray | None = None,
                      score_threshold: float = 0.3, title: str | None = None) -> Figure:
     """Trail density (sum of the direction channels) with GT in red and predictions in blue.
 
     Args:
         grid: (C, H, W) trail grid; the last channel is taken as speed when C > 1 and is not summed.
         gt_lines: (N, m, 2) tile metres. pred_lines: (Q, m, 2) tile metres. pred_scores: (Q,) or None.
+        tile_size_m: (width, height) of the tile in metres (``GridSpec.tile_size_m``).
         score_threshold: predictions below it are not drawn (all are drawn without scores).
     """
     width, height = tile_size_m

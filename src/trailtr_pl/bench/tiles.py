@@ -104,8 +104,9 @@ def main(argv: list[str]) -> None:
     if source.graph is not None:
         from trailtr_pl.data.targets import tile_targets
 
-        tiles = [sample_tile(np.random.default_rng(i), area=source.area) for i in range(args.tiles)]
-        gt_rate, gt_ms = _rate(lambda i: tile_targets(source.graph, tiles[i]), args.tiles)
+        tiles = [sample_tile(np.random.default_rng(i), area=source.area, width_m=grid.tile_width_m,
+                             height_m=grid.tile_height_m, resolution_m=grid.resolution_m) for i in range(args.tiles)]
+        gt_rate, gt_ms = _rate(lambda i: tile_targets(source.graph, tiles[i], num_points=grid.num_points), args.tiles)
         print(f"GT only (targets.tile_targets, random tiles): {gt_rate:7.1f} tiles/s ({gt_ms:.2f} ms/tile)")
 
     busiest = max(val.tiles, key=lambda entry: len(source.index.query(entry[1])))[1]
