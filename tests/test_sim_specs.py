@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from trailtr_pl.sim.networks import GridNetwork, OsmNetwork, RandomNetwork, network_from_dict
-from trailtr_pl.sim.osm import available_osm_networks, osm_network_path
+from trailtr_pl.sim.osm import (
+    NOT_TOWNS,
+    OSM_AREAS,
+    available_osm_networks,
+    network_projection,
+    osm_network_path,
+)
+from trailtr_pl.sim.sumo_run import SumoError, sumo_home
 from trailtr_pl.sim.town import available_networks, town_from_dict, town_to_dict
 from trailtr_pl.sim.vtypes import sample_vtypes, vtypes_additional_xml
 
@@ -45,6 +52,39 @@ def test_catalogue_networks_exist_in_the_installed_sumo():
         assert osm_network_path(name).is_file()
     names = available_networks()
     assert {"grid", "spider", "random", "osm:berlin", "osm:a10kw"} <= set(names)
+
+
+def _installed_sumo_home():
+    try:
+        return sumo_home()
+    except SumoError:
+        pytest.skip("SUMO is not installed")
+
+
+@pytest.mark.parametrize("name", sorted(OSM_AREAS))
+def test_osm_areas_are_real_street_networks_in_the_installed_wheel(name):
+    home = _installed_sumo_home()
+    path = osm_network_path(name)
+    assert path.is_file() and home in path.parents
+    # Imported from real coordinates: a map projection, where synthetic networks have "!".
+    assert network_projection(path).startswith(("+proj=utm", "+proj=tmerc")), network_projection(path)
+
+
+def test_every_real_coordinate_network_of_the_wheel_is_catalogued():
+    home = _installed_sumo_home()
+    shipped = [p for p in home.rglob("*.net.xml*") if p.name.endswith((".net.xml", ".net.xml.gz"))]
+    assert shipped, f"no road networks under {home}"
+    real = {p.relative_to(home).as_posix() for p in shipped if network_projection(p).startswith("+proj=")}
+    catalogued = {osm_network_path(name).relative_to(home).as_posix() for name in OSM_AREAS}
+    assert real == catalogued | set(NOT_TOWNS)
+
+
+def test_network_projection_tells_synthetic_networks(tmp_path):
+    net = tmp_path / "x.net.xml"
+    net.write_text('<net version="1.16">\n    <location netOffset="0.00,0.00" projParameter="!"/>\n</net>\n')
+    assert network_projection(net) == "!"
+    net.write_text("<net/>\n")
+    assert network_projection(net) == ""
 
 
 def test_network_specs_parse_crop_and_random_options():

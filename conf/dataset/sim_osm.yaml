@@ -1,5 +1,5 @@
 # Real road networks shipped with SUMO (OpenStreetMap), cropped to towns of 1-2 km². Geographically
-# disjoint split: train on two halves of Berlin-Wedding and northern Braunschweig, validate on Ingolstadt
+# disjoint split: train on two halves of Berlin-Adlershof and northern Braunschweig, validate on Ingolstadt
 # (another city), test on the A10 motorway interchange. Crops are [xmin, ymin, xmax, ymax] in each
 # network's own frame; netconvert keeps edges that reach into a crop, so the two Berlin crops leave a
 # 300 m gap (their lanes end up 100 m apart). Variant: sim_osm_original.

@@ -1,5 +1,10 @@
 """Real road networks (converted from OpenStreetMap) that ship inside the ``eclipse-sumo`` wheel.
 
+``OSM_AREAS`` lists every network of the wheel that has real coordinates (a map projection in its
+``<location>`` element) and passenger roads; ``NOT_TOWNS`` the one with real coordinates that has none.
+The other ``*.net.xml`` files of the wheel are synthetic (projection "!"): game levels and the RiLSA
+example junctions. The README lists the survey.
+
 ``build_osm_network`` re-imports one with netconvert: passenger-car edges only, optionally cropped to
 a bounding box, the largest connected part, and turnarounds removed except at dead ends (the shipped
 files allow U-turns at almost every junction, which no town's drivers do).
@@ -24,13 +29,40 @@ class OsmArea:
 
 # Sizes are the networks' bounding boxes; crop the large ones to a town of 1-2 km².
 OSM_AREAS: dict[str, OsmArea] = {
-    "berlin": OsmArea("DRT/osm.net.xml", "Berlin-Wedding/Gesundbrunnen, urban grid with trams, 2.6 x 3.3 km"),
-    "braunschweig": OsmArea("bs3d/bs.net.xml", "Braunschweig city centre with ring road, 1.6 x 2.1 km"),
-    "a10kw": OsmArea("A10KW/osm.net.xml", "A10/A13 motorway interchange Koenigs Wusterhausen, 2.5 x 3.2 km"),
+    "berlin": OsmArea("DRT/osm.net.xml", "Berlin-Adlershof (science park, Rudower Chaussee; lon 13.45-13.58, "
+                                         "lat 52.42-52.46), urban streets with trams, 2.6 x 3.3 km"),
+    "braunschweig": OsmArea("bs3d/bs.net.xml", "Braunschweig north of the old town (lon 10.53-10.55, "
+                                               "lat 52.27-52.29), 1.6 x 2.1 km"),
+    "a10kw": OsmArea("A10KW/osm.net.xml", "A10 (Suedlicher Berliner Ring) junction Koenigs Wusterhausen with its "
+                                          "business park, 2.5 x 3.2 km"),
     "ingolstadt": OsmArea("fkk_in/ingolstadt.net.xml.gz", "Ingolstadt arterial junctions, 0.4 x 0.3 km"),
     "braunschweig_fokr": OsmArea("fokr_bs_demo/fokr_bs.net.xml.gz",
-                                 "Braunschweig research intersection (Forschungskreuzung), 0.44 x 0.4 km"),
+                                 "Braunschweig research intersection (Forschungskreuzung), 0.44 x 0.4 km; it lies "
+                                 "inside the braunschweig network's area"),
+    "bremen_highway": OsmArea("highway/highway.net.xml",
+                              "Motorway interchange south-east of Bremen (lon 8.97-9.02, lat 53.04-53.06; OSM, "
+                              "edited in netedit): motorways and slip roads only, 2.7 x 1.6 km"),
 }
+
+# Networks of the wheel with real coordinates that are not towns: path under SUMO_HOME -> why.
+NOT_TOWNS: dict[str, str] = {
+    "tools/game/racing/spreewaldring.net.xml": "Spreewaldring race track (OSM): raceway lanes for vClass vip only, "
+                                               "no passenger lanes",
+}
+
+
+def network_projection(path: Path) -> str:
+    """``projParameter`` of a network's ``<location>`` element: a PROJ string ("+proj=utm ...") where it
+    was imported from real coordinates, "!" where it is synthetic, "" where the element is missing."""
+    import gzip
+    import re
+
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", encoding="utf-8", errors="replace") as handle:
+        head = handle.read(50_000)  # the element follows the configuration comment at the top
+    location = re.search(r"<location\b[^>]*>", head)
+    found = re.search(r'projParameter="([^"]*)"', location.group(0)) if location else None
+    return found.group(1) if found else ""
 
 
 def available_osm_networks() -> list[str]:
