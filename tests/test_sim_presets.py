@@ -10,11 +10,15 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
+from trailtr_pl.sim.osm import OSM_AREAS
 from trailtr_pl.sim.source import SimTownSource
+from trailtr_pl.sources.combined import CombinedSource
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original", "sim_organic_lefthand",
            "sim_osm", "sim_osm_original")
+# Composed too, but their training split combines sources (tested on its own below).
+COMBINED = ("sim_mixed",)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +31,7 @@ def presets(tmp_path_factory) -> dict[str, dict]:
                                     "  - sensor_source: camera_lidar\n")
     with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
         return {name: OmegaConf.to_container(compose(config_name="root", overrides=[f"dataset={name}"]).dataset,
-                                             resolve=True) for name in PRESETS}
+                                             resolve=True) for name in PRESETS + COMBINED}
 
 
 def sources(preset: dict) -> dict[str, SimTownSource]:
@@ -65,6 +69,39 @@ def test_lefthand_preset_drives_on_the_left_everywhere(presets):
         assert all(town.lefthand for town in source.towns)
     for source in sources(presets["sim_organic"]).values():
         assert not any(town.lefthand for town in source.towns)
+
+
+def test_mixed_preset_adds_real_street_towns_to_the_organic_training_towns(presets):
+    mixed, organic = sources(presets["sim_mixed"]), sources(presets["sim_organic"])
+    assert presets["sim_mixed"]["name"] == "sim_mixed"
+    # Validated and tested exactly as sim_organic, so its models compare with the quickstart's.
+    for split in ("val", "test"):
+        assert presets["sim_mixed"]["splits"][split] == presets["sim_organic"]["splits"][split]
+    train = mixed["train"]
+    assert isinstance(train, CombinedSource) and set(train.sources) == {"generated", "real"}
+    generated, real = train.sources["generated"], train.sources["real"]
+    assert generated.towns == organic["train"].towns and generated.seed == organic["train"].seed
+    assert all(town.network.kind == "osm" for town in real.towns)
+    # Every shipped real-street network but the Forschungskreuzung, which lies inside braunschweig_north.
+    assert {town.network.name for town in real.towns} == set(OSM_AREAS) - {"braunschweig_fokr"}
+    # Every town of sim_osm (crops included) trains here; the real towns simulate as the generated ones.
+    osm = sources(presets["sim_osm"])
+    assert {t.network for s in osm.values() for t in s.towns} <= {t.network for t in real.towns}
+    specs = presets["sim_mixed"]["splits"]["train"]["sources"]
+    assert {k: v for k, v in specs["real"].items() if k != "towns"} == \
+        {k: v for k, v in specs["generated"].items() if k != "towns"}
+    assert real.sensor.name == "camera_lidar"
+    assert len({t.name for t in generated.towns + real.towns}) == len(generated.towns) + len(real.towns)
+
+
+def test_mixed_preset_splits_are_disjoint(presets):
+    built = sources(presets["sim_mixed"])
+    train = built["train"].sources
+    networks = {"train": {(t.network, t.network_seed) for s in train.values() for t in s.towns}}
+    networks |= {split: {(t.network, t.network_seed) for t in built[split].towns} for split in ("val", "test")}
+    assert not networks["train"] & networks["val"] and not networks["train"] & networks["test"]
+    assert not networks["val"] & networks["test"]
+    assert all(t.network.kind == "random" for split in ("val", "test") for t in built[split].towns)
 
 
 @pytest.mark.slow
