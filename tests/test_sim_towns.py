@@ -190,3 +190,18 @@ def test_osm_town_keeps_passenger_roads_and_dead_end_turnarounds_only(tmp_path):
     folder = tmp_path / "out" / "ingolstadt"
     assert check_successor_gaps(read_dataset(folder, require_lanes=True).lanes, tol_m=0.05) == []
     assert share_on_matching_lanes(folder) >= 0.9
+
+
+@pytest.mark.slow
+def test_bremen_highway_town_builds_with_trails_on_its_lanes(tmp_path):
+    # The motorway network (slip roads, no side streets): trips must still find their way through it.
+    source = SimTownSource(towns=[{"name": "bremen_highway", "network": {"kind": "osm", "name": "bremen_highway"},
+                                   "demand": {"period_s": 2.0, "min_trip_m": 300.0}}],
+                           sensor=SensorModel(name="ground_truth"), num_egos=4, duration_s=120.0, warmup_s=60.0,
+                           log=lambda line: None)
+    source.build(tmp_path)
+    folder = tmp_path / "bremen_highway"
+    ds = read_dataset(folder, require_lanes=True)
+    assert check_successor_gaps(ds.lanes, tol_m=0.05) == []
+    assert ds.trails["trail_id"].nunique() > 10
+    assert share_on_matching_lanes(folder) >= 0.9
