@@ -82,7 +82,7 @@ def test_mixed_preset_adds_real_street_towns_to_the_organic_training_towns(prese
     generated, real = train.sources["generated"], train.sources["real"]
     assert generated.towns == organic["train"].towns and generated.seed == organic["train"].seed
     assert all(town.network.kind == "osm" for town in real.towns)
-    # Every shipped real-street network but the Forschungskreuzung, which lies inside braunschweig_north.
+    # Every shipped real-street network but the small Forschungskreuzung, half inside braunschweig_north.
     assert {town.network.name for town in real.towns} == set(OSM_AREAS) - {"braunschweig_fokr"}
     # Every town of sim_osm (crops included) trains here; the real towns simulate as the generated ones.
     osm = sources(presets["sim_osm"])

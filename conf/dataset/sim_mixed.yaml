@@ -9,8 +9,9 @@
 # cannot rebalance this from a preset: it takes one weight per `data.train_dirs` entry, and with a dataset
 # preset those are empty (the folders come from the dataset cache), so any list is rejected.
 # Real-street towns use the crops of sim_osm (Berlin halves, northern Braunschweig) and the whole of the
-# other networks. Left out: braunschweig_fokr (3.4 lane-km, a detailed map of a junction that lies inside
-# braunschweig_north).
+# other networks. Left out: braunschweig_fokr (3.4 lane-km, under the 5 lane-km of a town; a detailed map
+# of a junction inside the braunschweig network's area whose northern half overlaps braunschweig_north).
+# ingolstadt (2.5 lane-km) stays in: it is an existing sim_osm town and another city.
 defaults:
   - sim_organic@organic
   - _self_

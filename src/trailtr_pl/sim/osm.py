@@ -37,8 +37,8 @@ OSM_AREAS: dict[str, OsmArea] = {
                                           "business park, 2.5 x 3.2 km"),
     "ingolstadt": OsmArea("fkk_in/ingolstadt.net.xml.gz", "Ingolstadt arterial junctions, 0.4 x 0.3 km"),
     "braunschweig_fokr": OsmArea("fokr_bs_demo/fokr_bs.net.xml.gz",
-                                 "Braunschweig research intersection (Forschungskreuzung), 0.44 x 0.4 km; it lies "
-                                 "inside the braunschweig network's area"),
+                                 "Braunschweig research intersection (Forschungskreuzung), 0.44 x 0.4 km, mapped in "
+                                 "detail; it lies inside the braunschweig network's area"),
     "bremen_highway": OsmArea("highway/highway.net.xml",
                               "Motorway interchange south-east of Bremen (lon 8.97-9.02, lat 53.04-53.06; OSM, "
                               "edited in netedit): motorways and slip roads only, 2.7 x 1.6 km"),
