@@ -220,6 +220,26 @@ def test_postprocessing_keeps_the_decoders_own_output_for_the_loss():
     assert (out["pred_logits"] <= raw["pred_logits"] + 1e-5).all()  # rescoring only lowers scores
 
 
+def test_half_turn_ensemble_fuses_both_views_and_keeps_the_first_for_the_loss():
+    torch.manual_seed(0)
+    grid_spec = GridSpec(bins=4, speed_channel=True, num_points=M)
+    plain = tiny(grid=grid_spec).eval()
+    ensemble = tiny(grid=grid_spec, half_turn_ensemble=True, nms_distance_m=1.0).eval()
+    ensemble.load_state_dict(plain.state_dict())
+    grid = torch.rand(2, 5, H, W)
+    with torch.no_grad():
+        first, out = plain(grid), ensemble(grid)
+    assert out["pred_points"].shape == (2, 10, M, 2) and out["valid"].shape == (2, 10)
+    assert out["valid"][:, :5].any(dim=1).all()
+    assert torch.equal(out["raw"]["pred_points"], first["pred_points"])
+    assert torch.equal(out["raw"]["pred_logits"], first["pred_logits"])
+    assert all(a["pred_points"].shape[0] == 2 for a in out["aux_outputs"])
+    with pytest.raises(ValueError, match="score_head"):
+        tiny(grid=grid_spec, half_turn_ensemble=True, score_head=False)
+    with pytest.raises(ValueError, match="even number"):
+        tiny(half_turn_ensemble=True)  # 3 bins
+
+
 def test_nms_drops_a_duplicate_query():
     model = tiny(nms_distance_m=1.0).eval()
     points = straight(0.1, 0.5, 0.9, 0.5).expand(1, 5, M, 2).clone()

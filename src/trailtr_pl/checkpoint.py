@@ -72,7 +72,8 @@ def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[
 
 # Network arguments that only change inference-time post-processing, so a trained network may be run
 # with other values than it was trained with (``evaluate +inference.ridge_search_m=1.0``).
-INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m", "ridge_rescore")
+INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m", "ridge_rescore", "half_turn_ensemble",
+                     "half_turn_pair_m")
 
 
 def inference_overrides(cfg: Any) -> dict[str, Any]:

@@ -6,6 +6,8 @@
     Decoder (6 layers) --> per layer points (B, Q, m, 2) normalised (u, v), hidden (B, Q, m, d)
     optional score head: Linear(mean over the m points) --> logits (B, Q, 1)
     optional dense head (training signal only): stride-4 stage C2 --> centerline + direction logits
+    optional half-turn ensemble at inference: the tile and the tile turned by 180 degrees decoded as one
+        batch, their lines fused (``half_turn``) --> 2Q slots, ``valid`` marks the filled ones
     optional ridge snapping, trail-support rescoring and Chamfer NMS at inference --> ``pred_points``,
         ``pred_logits``, ``valid`` (B, Q)
 
@@ -26,6 +28,7 @@ from trailtr_pl.grid import GridSpec
 from trailtr_pl.model.attention import sampling_frames
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.decoder import Decoder, inverse_sigmoid
+from trailtr_pl.model.half_turn import fuse_views, turn_grid, unturn_points
 from trailtr_pl.model.postprocess import chamfer_nms, rescore, snap_to_ridge, trail_support
 
 
@@ -61,6 +64,10 @@ class TrailTR(nn.Module):
             and NMS; None keeps the decoder's points (the paper).
         ridge_rescore: with ridge snapping, also multiply each score by the fraction of the line's points
             that found a ridge (a line drawn across or beside the trails finds few).
+        half_turn_ensemble: at inference, also decode each tile turned by 180 degrees and fuse the two
+            views' lines (``half_turn.fuse_views``: pairs within ``half_turn_pair_m`` are averaged, lone
+            lines keep half their score), before the steps above. Doubles inference cost; needs the score
+            head and an even number of direction bins (or 1).
     """
 
     def __init__(
@@ -85,8 +92,16 @@ class TrailTR(nn.Module):
         support_scale: float | None = None,
         ridge_search_m: float | None = None,
         ridge_rescore: bool = False,
+        half_turn_ensemble: bool = False,
+        half_turn_pair_m: float = 1.5,
     ) -> None:
         super().__init__()
+        if half_turn_ensemble and not score_head:
+            raise ValueError("half_turn_ensemble needs score_head=true: fusion weighs the two views by score")
+        if half_turn_ensemble and grid.bins % 2 and grid.bins > 1:
+            raise ValueError(f"half_turn_ensemble needs an even number of direction bins (or 1), got {grid.bins}")
+        self.half_turn_ensemble = bool(half_turn_ensemble)
+        self.half_turn_pair_m = float(half_turn_pair_m)
         self.d_model = d_model
         self.nms_distance_m = None if nms_distance_m is None else float(nms_distance_m)
         self.support_scale = None if support_scale is None else float(support_scale)
@@ -141,6 +156,17 @@ class TrailTR(nn.Module):
         one-to-many queries, ``one2many`` (same structure for the extra queries); with the dense head
         ``dense_logits``; at inference with NMS ``valid`` (B, Q) bool, and with any post-processing ``raw``
         (the decoder's own ``pred_points`` / ``pred_logits``, which the loss is computed on)."""
+        if not self.training and self.half_turn_ensemble:
+            both = self.decode(torch.cat([grid, turn_grid(grid, self.direction_channels)]))
+            outputs = self.fuse_half_turn(both, grid.shape[0])
+        else:
+            outputs = self.decode(grid)
+        if not self.training:
+            self.postprocess(grid, outputs)
+        return outputs
+
+    def decode(self, grid: Tensor) -> dict:
+        """The network proper: grid (B, C, H, W) -> ``forward``'s dict without any post-processing."""
         B = grid.shape[0]
         features, stages = self.backbone.forward_stages(grid)
         frames = sampling_frames(tuple(grid.shape[-2:]), [tuple(f.shape[-2:]) for f in features],
@@ -167,14 +193,26 @@ class TrailTR(nn.Module):
         if self.dense_head is not None:
             outputs["dense_logits"] = self.dense_head(stages[2])
             outputs["grid_size"], outputs["dense_stride"] = tuple(grid.shape[-2:]), self.backbone.stage_strides[0]
-        if not self.training:
-            self.postprocess(grid, outputs)
         return outputs
+
+    @torch.no_grad()
+    def fuse_half_turn(self, both: dict, B: int) -> dict:
+        """``decode`` of [tiles; turned tiles] (2B) -> the tiles' outputs with fused lines (B, 2Q) and
+        ``valid``; everything else (``raw``, the loss's inputs) is the unturned view's own."""
+        first = {k: v[:B] if isinstance(v, Tensor) else v for k, v in both.items() if k != "aux_outputs"}
+        first["aux_outputs"] = [{k: v[:B] for k, v in layer.items()} for layer in both["aux_outputs"]]
+        scores = both["pred_logits"].squeeze(-1).sigmoid()
+        points, fused, valid = fuse_views(both["pred_points"][:B], scores[:B], unturn_points(both["pred_points"][B:]),
+                                          scores[B:], self.tile_metres, max_distance_m=self.half_turn_pair_m)
+        fused = torch.where(valid, fused, torch.zeros_like(fused))
+        raw = {"pred_points": first["pred_points"], "pred_logits": first["pred_logits"]}
+        return {**first, "pred_points": points, "pred_logits": inverse_sigmoid(fused, eps=1e-12)[..., None],
+                "valid": valid, "raw": raw}
 
     @torch.no_grad()
     def postprocess(self, grid: Tensor, outputs: dict) -> None:
         """Ridge snapping, then rescoring, then NMS (each when switched on), in place."""
-        raw = {k: outputs[k] for k in ("pred_points", "pred_logits") if k in outputs}
+        raw = outputs.get("raw") or {k: outputs[k] for k in ("pred_points", "pred_logits") if k in outputs}
         ridge_share = None  # (B, Q) share of each line's points on a ridge, when it rescores
         if self.ridge_search_m is not None:
             outputs["pred_points"], on_ridge = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
@@ -189,7 +227,8 @@ class TrailTR(nn.Module):
                 scores = scores * ridge_share
             outputs["pred_logits"] = inverse_sigmoid(scores, eps=1e-12)[..., None]
         if self.nms_distance_m is not None:
-            outputs["valid"] = self.suppress(outputs)
+            kept = self.suppress(outputs)
+            outputs["valid"] = kept & outputs["valid"] if "valid" in outputs else kept
         if any(outputs[k] is not v for k, v in raw.items()):
             outputs["raw"] = raw
 
