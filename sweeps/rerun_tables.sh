@@ -37,6 +37,10 @@ train experiment=table3_sigma model=rule_based sigma=1
 train experiment=table3_sigma sigma=0,4,8
 train experiment=table4_channels +channels=bins1_nospeed,bins1,bins4
 train experiment=table5_augmentation data.augment=false trainer.max_steps=600
+# Not a paper table: the same default trained on generated + real-street towns (issue 15), for the
+# real-data comparison against the default seeds.
+train experiment=table3_sigma sigma=1 dataset=sim_mixed \
+  hydra.sweep.dir='${paths.log_dir}/train/multirun/${now:%Y-%m-%d_%H-%M-%S}_sim_mixed'
 train experiment=score_head model.net.score_head=false
 train experiment=table2_sensor_source model=rule_based
 train experiment=table2_sensor_source sensor_source=camera_lidar,radar
