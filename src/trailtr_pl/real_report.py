@@ -282,9 +282,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
     from trailtr_pl.config import CONF_DIR
     from trailtr_pl.dataset_cache import prepare_dataset
     from trailtr_pl.errors import DatasetConfigError
-    from trailtr_pl.evaluate import check_ground_truth, score_tiles, split_loader
     from trailtr_pl.evaluate_map import metric_settings, score_map
-    from trailtr_pl.evaluation import format_results
+    from trailtr_pl.evaluation import check_ground_truth, format_results, score_tiles, split_loader
     from trailtr_pl.format import META_FILE, read_meta
     from trailtr_pl.mapping.store import safe_component
     from trailtr_pl.predict import MapModel, build_maps, output_plan, settings_on_grid

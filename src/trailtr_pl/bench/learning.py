@@ -44,17 +44,20 @@ class LearningCurve(L.Callback):
 
 
 def rule_based_ap(experiment: str, overrides: list[str], out: Path) -> dict[str, float]:
-    """AP (%) of the configured rule-based extractor on the experiment's validation tiles, through
-    ``evaluate`` itself (so with every grid setting the baseline is configured with)."""
+    """AP (%) of the configured rule-based extractor on the experiment's validation tiles, evaluated as
+    ``python -m trailtr_pl.evaluate`` does (so with every grid setting the baseline is configured with;
+    its ``metrics.json`` goes to ``out``)."""
     from hydra import compose
     from omegaconf import open_dict
 
-    from trailtr_pl.evaluate import evaluate
+    from trailtr_pl.evaluation import evaluate_split, report_evaluation
 
     cfg = compose("evaluate", overrides=[f"experiment={experiment}", *overrides, "model=rule_based"])
     with open_dict(cfg):
         cfg.paths.output_dir = str(out)
-    return {key: 100 * value for key, value in evaluate(cfg).items() if key in _COLUMNS}
+    evaluation = evaluate_split(cfg)
+    report_evaluation(cfg, evaluation)
+    return {key: 100 * value for key, value in evaluation.results.items() if key in _COLUMNS}
 
 
 def format_table(rows: list[dict[str, float]], baseline: dict[str, float] | None) -> str:
@@ -76,8 +79,13 @@ def main(argv: list[str]) -> None:
     from hydra.utils import instantiate
     from omegaconf import open_dict
 
-    from trailtr_pl.config import CONF_DIR
-    from trailtr_pl.train import build_callbacks, build_datamodule, build_loggers, build_module, run_config
+    from trailtr_pl.config import CONF_DIR, run_config
+    from trailtr_pl.training_setup import (
+        build_callbacks,
+        build_loggers,
+        build_module,
+        build_training_datamodule,
+    )
 
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench learning")
     parser.add_argument("--experiment", default="quickstart")
@@ -95,7 +103,7 @@ def main(argv: list[str]) -> None:
             cfg.paths.output_dir = str(out)
         HydraConfig.instance().set_config(cfg)
         L.seed_everything(cfg.seed, workers=True)
-        datamodule = build_datamodule(cfg)
+        datamodule = build_training_datamodule(cfg)
         baseline = None
         if not args.no_baseline:
             start = time.perf_counter()
