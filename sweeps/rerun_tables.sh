@@ -33,7 +33,7 @@ train experiment=table3_sigma sigma=1 seed=0,1,2 \
   hydra.sweep.dir='${paths.log_dir}/train/multirun/${now:%Y-%m-%d_%H-%M-%S}_default_seeds'
 fi
 # The tuned rule-based baseline (nothing to train: evaluated on the validation tiles of Tables 3-5).
-train experiment=table3_sigma model=rule_based sigma=1
+[[ -n "${SKIP_RULE_BASED:-}" ]] || train experiment=table3_sigma model=rule_based sigma=1
 train experiment=table3_sigma sigma=0,4,8
 train experiment=table4_channels +channels=bins1_nospeed,bins1,bins4
 train experiment=table5_augmentation data.augment=false trainer.max_steps=600
@@ -42,8 +42,8 @@ train experiment=table5_augmentation data.augment=false trainer.max_steps=600
 train experiment=table3_sigma sigma=1 dataset=sim_mixed \
   hydra.sweep.dir='${paths.log_dir}/train/multirun/${now:%Y-%m-%d_%H-%M-%S}_sim_mixed'
 train experiment=score_head model.net.score_head=false
-train experiment=table2_sensor_source model=rule_based
+[[ -n "${SKIP_RULE_BASED:-}" ]] || train experiment=table2_sensor_source model=rule_based
 train experiment=table2_sensor_source sensor_source=camera_lidar,radar
-train experiment=table1_generalisation model=rule_based
+[[ -n "${SKIP_RULE_BASED:-}" ]] || train experiment=table1_generalisation model=rule_based
 train experiment=table1_generalisation dataset=sim_organic_original,sim_grid_to_organic,sim_grid_to_osm,sim_combined
 echo "=== $(date -u +%H:%M:%S) all sweeps done"
