@@ -35,10 +35,8 @@ def test_bins_and_sigma_are_plain_keys(compose_cfg):
 
 @pytest.mark.parametrize("model", options("model"))
 def test_fast_dev_run_every_model(compose_cfg, tiny_town, model):
-    if model == "rule_based":
-        pytest.skip("the rule-based extractor has no parameters to train; it runs through evaluate")
     cfg = compose_cfg(folder_run(tiny_town, f"model={model}"))
-    metrics = train(cfg)
+    metrics = train(cfg)  # the rule-based extractor has nothing to train: train validates it
     assert "val/AP" in metrics and 0.0 <= metrics["val/AP"] <= 1.0
     record = json.loads((Path(cfg.paths.output_dir) / "metrics.json").read_text())
     assert record["metrics"]["val/AP"] == metrics["val/AP"]

@@ -24,7 +24,9 @@ class TrailTRModule(L.LightningModule):
 
     Args:
         net: the centerline detector (``trailtr_pl.model.trailtr.TrailTR`` or compatible).
-        criterion: set criterion mapping (outputs, targets) to a dict of losses with a ``loss`` total.
+        criterion: set criterion mapping (outputs, targets) to a dict of losses with a ``loss`` total;
+            None for a model with nothing to learn (the rule-based baseline), which is only validated
+            and tested (no loss is logged).
         lr, weight_decay: AdamW (MapTRv2: 6e-4, 0.01).
         backbone_lr_mult: learning-rate factor of parameters under ``net.backbone`` (MapTRv2: 0.1).
         warmup_steps, warmup_start_factor: linear warmup from ``lr * warmup_start_factor``.
@@ -34,7 +36,7 @@ class TrailTRModule(L.LightningModule):
         num_preview_tiles: validation tiles drawn to TensorBoard every validation epoch.
     """
 
-    def __init__(self, *, net: nn.Module, criterion: nn.Module, grid: GridSpec, lr: float = 6e-4,
+    def __init__(self, *, net: nn.Module, criterion: nn.Module | None, grid: GridSpec, lr: float = 6e-4,
                  weight_decay: float = 0.01, backbone_lr_mult: float = 0.1, warmup_steps: int = 500,
                  warmup_start_factor: float = 1 / 3, min_lr_ratio: float = 1e-3, num_preview_tiles: int = 4) -> None:
         super().__init__()
@@ -64,6 +66,8 @@ class TrailTRModule(L.LightningModule):
         return self.criterion(outputs, targets)
 
     def training_step(self, batch: dict[str, Any], batch_idx: int) -> Tensor:
+        if self.criterion is None:
+            raise RuntimeError(f"{type(self.net).__name__} has no criterion: there is nothing to train")
         outputs = self.net(batch["grid"])
         losses = self._step_losses(batch, outputs)
         batch_size = batch["grid"].shape[0]
@@ -73,8 +77,9 @@ class TrailTRModule(L.LightningModule):
 
     def _evaluate(self, batch: dict[str, Any], metric: CenterlineAP, stage: str) -> dict[str, Any]:
         outputs = self.net(batch["grid"])
-        losses = self._step_losses(batch, {**outputs, **outputs.get("raw", {})})  # the decoder's own output
-        self.log(f"{stage}/loss", losses["loss"], batch_size=batch["grid"].shape[0], sync_dist=True)
+        if self.criterion is not None:
+            losses = self._step_losses(batch, {**outputs, **outputs.get("raw", {})})  # the decoder's own output
+            self.log(f"{stage}/loss", losses["loss"], batch_size=batch["grid"].shape[0], sync_dist=True)
         preds = predictions_in_metres(outputs, self.grid)
         targets = [{"lines": points.to(self.device), "mask": mask}
                    for points, mask in zip(batch["gt_points"], batch["mask"], strict=True)]

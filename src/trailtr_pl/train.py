@@ -71,7 +71,9 @@ def scalar_metrics(metrics: dict[str, Any]) -> dict[str, float]:
 
 
 def train(cfg: DictConfig) -> dict[str, float]:
-    """Fit (and optionally test) the configured model; write ``metrics.json`` into the run folder."""
+    """Fit (and optionally test) the configured model; write ``metrics.json`` into the run folder. A model
+    with nothing to learn (``model.criterion: null``, the rule-based baseline) is validated (and tested)
+    on the same tiles instead, so sweeps can hold it as a row."""
     start = time.perf_counter()
     check_train(cfg)
     grid = grid_from_config(cfg)  # before anything is written or read: a bad grid value is one error line
@@ -89,12 +91,19 @@ def train(cfg: DictConfig) -> dict[str, float]:
         load_checkpoint(ckpt_path)  # refuses a missing, foreign or code-carrying file with a clear CheckpointError
     with stop_on_signals(what="train"):
         try:
-            trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
-            metrics = scalar_metrics(trainer.callback_metrics)
-            if stop_requested() is None and cfg.get("test"):
-                best = getattr(trainer.checkpoint_callback, "best_model_path", "") or None
-                trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None, weights_only=True)
-                metrics |= scalar_metrics(trainer.callback_metrics)
+            if module.criterion is None:  # nothing to learn (rule-based): validate it on the run's tiles
+                trainer.validate(module, datamodule=datamodule)
+                metrics = scalar_metrics(trainer.callback_metrics)
+                if stop_requested() is None and cfg.get("test"):
+                    trainer.test(module, datamodule=datamodule)
+                    metrics |= scalar_metrics(trainer.callback_metrics)
+            else:
+                trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
+                metrics = scalar_metrics(trainer.callback_metrics)
+                if stop_requested() is None and cfg.get("test"):
+                    best = getattr(trainer.checkpoint_callback, "best_model_path", "") or None
+                    trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None, weights_only=True)
+                    metrics |= scalar_metrics(trainer.callback_metrics)
         except RunInterrupted as error:
             raise interrupted(error.signum, trainer.global_step, output_dir) from None
         except SIGTERMException:  # Lightning's own SIGTERM stop (end of an epoch, or inside validation)

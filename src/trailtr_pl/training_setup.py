@@ -29,8 +29,10 @@ def build_module(cfg: DictConfig, grid: GridSpec | None = None) -> L.LightningMo
     """The LightningModule: network, criterion and metric all on the run's one ``grid`` (default: the config's)."""
     grid = grid or grid_from_config(cfg)
     # Plain containers (not ListConfig) in hyperparameters keep checkpoints loadable with weights_only=True.
+    # No criterion (the rule-based baseline): nothing to learn, and ``train`` only validates the model.
+    criterion = None if cfg.model.get("criterion") is None else instantiate_with_grid(cfg.model.criterion, grid)
     return instantiate_with_grid(cfg.module, grid, net=instantiate_with_grid(cfg.model.net, grid),
-                                 criterion=instantiate_with_grid(cfg.model.criterion, grid))
+                                 criterion=criterion)
 
 
 def build_callbacks(cfg: DictConfig) -> list[L.Callback]:
