@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from trailtr_pl.summarize import (
+from trailtr_pl.summarize import main
+from trailtr_pl.sweep_summary import (
     DEFAULT_PAPER_VALUES,
     PROJECT_ROOT,
     load_paper_values,
-    main,
     same_setting,
     write_summary,
 )

@@ -7,8 +7,9 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-from trailtr_pl.summarize import expected_grid, load_sweep, main, varied_keys, write_summary
+from trailtr_pl.summarize import main
 from trailtr_pl.summarize_callback import SummarizeCallback
+from trailtr_pl.sweep_summary import expected_grid, load_sweep, varied_keys, write_summary
 
 SIGMAS = ("1", "2", "4")
 MODELS = ("trailtr", "rule_based")

@@ -1,4 +1,4 @@
-"""Hydra callback: summarise a multirun when it ends (``trailtr_pl.summarize.write_summary``).
+"""Hydra callback: summarise a multirun when it ends (``trailtr_pl.sweep_summary.write_summary``).
 
 Wire it into a sweep config::
 
@@ -18,7 +18,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from trailtr_pl.summarize import write_summary
+from trailtr_pl.sweep_summary import write_summary
 
 log = logging.getLogger(__name__)
 
