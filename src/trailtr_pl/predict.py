@@ -12,49 +12,26 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from trailtr_pl.atomic import scratch_directory
 from trailtr_pl.errors import ConfigError, OutputTargetError
 from trailtr_pl.grid import GridSpec
-from trailtr_pl.mapping.lane_graph import GraphSettings
-from trailtr_pl.mapping.pipeline import MapSettings, build_map, merge_regions
-from trailtr_pl.mapping.stitch import StitchSettings
-from trailtr_pl.mapping.store import check_map_target, output_names
-from trailtr_pl.mapping.tiling import MapTiling
-
-
-@dataclass(frozen=True)
-class MapModel:
-    """What every map folder of a run is built with: the network on its device, its id and the settings
-    (which hold the network's GridSpec, so the map fingerprint changes with the grid)."""
-
-    net: Any
-    model_id: str
-    settings: MapSettings
-    device: Any
-    progress: bool
-
-    @property
-    def grid(self) -> GridSpec:
-        return self.settings.grid
+from trailtr_pl.mapping.build import (
+    MapModel,
+    build_folder,
+    build_maps,
+    density_renderer,
+    output_plan,
+    settings_on_grid,
+)
+from trailtr_pl.mapping.pipeline import MapSettings, merge_regions
 
 
 def map_settings(cfg: Any, grid: GridSpec) -> MapSettings:
     """The map pipeline's settings: the network's grid and the ``predict`` config's tiling and stitching."""
     return settings_on_grid(grid, stride_fraction=float(cfg.stride_fraction), block_m=float(cfg.block_m),
                             score_threshold=float(cfg.score_threshold), batch_size=int(cfg.batch_size))
-
-
-def settings_on_grid(grid: GridSpec, *, stride_fraction: float, block_m: float, score_threshold: float,
-                     batch_size: int) -> MapSettings:
-    """``map_settings`` from plain values: tiles at ``stride_fraction`` of the tile size, stitching blocks of
-    ``block_m``, lines scoring below ``score_threshold`` left out, ``batch_size`` tiles per forward pass."""
-    tiling = MapTiling.of_grid(grid, stride_fraction=stride_fraction, block_m=block_m)
-    return MapSettings(grid=grid, tiling=tiling, stitch=StitchSettings(score_threshold=score_threshold),
-                       graph=GraphSettings(), batch_size=batch_size)
 
 
 def map_model(cfg: Any, *, device: Any, progress: bool) -> MapModel:
@@ -97,26 +74,6 @@ def run(cfg: Any) -> list[dict[str, Any]]:
                       region=parse_region(cfg.region))
 
 
-def build_maps(model: MapModel, plan: list[tuple[Path, Path, Path | None]], *, trail_chunk_rows: int,
-               region: tuple[int, int] = (0, 1)) -> list[dict[str, Any]]:
-    """One map per (dataset folder, map folder, earlier map or None) of ``plan`` (``output_plan``), each
-    from the folder's trails.parquet streamed in chunks of ``trail_chunk_rows``; returns their summaries."""
-    from trailtr_pl.mapping.trail_blocks import bucket_segments
-
-    summaries = []
-    for folder, out, update in plan:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        # The bucketed segments can be as large as the trails; keep them on the output's disk.
-        with scratch_directory(out.parent, f".{out.name}.segments-") as scratch:
-            blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=model.settings.tiling.block_m,
-                                     min_speed_mps=model.grid.min_speed_mps,
-                                     rows_per_chunk=trail_chunk_rows, progress=model.progress)
-            summary = _build_folder(model, blocks, out, update, region)
-        print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")
-        summaries.append(summary)
-    return summaries
-
-
 def check_settings(cfg: Any) -> None:
     """The checks that need no data, before any work: the settings, ``out`` is set and is not a file."""
     from omegaconf import OmegaConf
@@ -143,47 +100,6 @@ def plan_outputs(cfg: Any, folders: list[Path]) -> list[tuple[Path, Path, Path |
     """
     previous = cfg["update"]  # item access: ``cfg.update`` is the DictConfig method
     return output_plan(folders, out=Path(cfg.out), update=Path(previous) if previous else None)
-
-
-def output_plan(folders: list[Path], *, out: Path, update: Path | None = None,
-                subfolders: bool = False) -> list[tuple[Path, Path, Path | None]]:
-    """``plan_outputs`` without a config: ``out`` itself for one dataset (``subfolders``: ``out/<name>``
-    for one as for several), the earlier maps under ``update`` alike."""
-    from trailtr_pl.format import META_FILE, read_meta
-
-    if len(folders) == 1 and not subfolders:
-        targets = [(out, update)]
-    else:
-        names = output_names([read_meta(Path(f) / META_FILE).name for f in folders], folders)
-        targets = [(out / n, update / n if update else None) for n in names]
-    plan = []
-    for folder, (target, previous) in zip(folders, targets, strict=True):
-        check_map_target(target, inputs=folders)
-        plan.append((Path(folder), target, previous))
-    return plan
-
-
-def _density_renderer(blocks: Any) -> Any:
-    """``render(lanes, png_path)`` drawing the lanes over the bucketed trails' density."""
-    from trailtr_pl.mapping.render import render_map
-
-    centres, counts = blocks.density.points()
-
-    def render(lanes: list, path: Path) -> None:
-        render_map(lanes, centres, path, weights=counts, cell_m=blocks.density.cell_m)
-
-    return render
-
-
-def _build_folder(model: MapModel, blocks: Any, out: Path, update: Path | None,
-                  region: tuple[int, int]) -> dict[str, Any]:
-    from trailtr_pl.mapping.inference import BlockedTilePredictor
-
-    tiling = model.settings.tiling
-    predictor = BlockedTilePredictor(net=model.net, blocks=blocks, tiling=tiling, grid=model.grid, device=model.device)
-    return build_map(hashes=blocks.tile_hashes(tiling), predictor=predictor, settings=model.settings, out_dir=out,
-                     model_id=model.model_id, previous=update, region=region, progress=model.progress,
-                     render=_density_renderer(blocks))
 
 
 def run_on_devices(cfg: Any) -> list[dict[str, Any]]:
@@ -237,14 +153,14 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
     plan = plan_outputs(cfg, folders)
     for k, (_, _, update) in enumerate(plan):
         blocks = TrailBlocks.open(work / f"segments-{k}")
-        _build_folder(model, blocks, work / f"map-{k}" / f"region-{rank}", update, (rank, world))
+        build_folder(model, blocks, work / f"map-{k}" / f"region-{rank}", update, (rank, world))
     fabric.barrier()
     summaries = []
     if rank == 0:
         for k, (_, out, _) in enumerate(plan):
             summary = merge_regions([work / f"map-{k}" / f"region-{r}" for r in range(world)], out,
                                     settings=model.settings,
-                                    render=_density_renderer(TrailBlocks.open(work / f"segments-{k}")))
+                                    render=density_renderer(TrailBlocks.open(work / f"segments-{k}")))
             # The merge itself infers nothing; report what the regions did (in parallel: the slowest one).
             regions = [json.loads((work / f"map-{k}" / f"region-{r}" / "summary.json").read_text())
                        for r in range(world)]

@@ -8,10 +8,10 @@
 For every dataset (a real preset of ``conf/dataset``, converted through the ``prepare`` cache, or a trail
 dataset folder) and every model it measures what the other entry points measure, with their code:
 
-- tile AP (``evaluate.score_tiles``: AP, AP@0.5/1.0/1.5, directed and masked AP) over the evaluation
+- tile AP (``evaluation.score_tiles``: AP, AP@0.5/1.0/1.5, directed and masked AP) over the evaluation
   tiles of ``split``, for the whole dataset and for each recording (trail dataset folder) in it;
-- one whole-area map per recording (``predict.build_maps``, the ``map`` settings) and its geometric and
-  topological precision/recall/F1 against the recording's HD map (``evaluate_map.score_map``, the
+- one whole-area map per recording (``mapping.build.build_maps``, the ``map`` settings) and its geometric and
+  topological precision/recall/F1 against the recording's HD map (``mapping.map_score.score_map``, the
   ``metric`` settings). The dataset's map scores pool its recordings as one map: precision weighted by
   predicted length, recall by driven GT length, topology by link counts (``pool_map_scores``).
 
@@ -282,11 +282,11 @@ def real_report(cfg: Any) -> dict[str, Any]:
     from trailtr_pl.config import CONF_DIR
     from trailtr_pl.dataset_cache import prepare_dataset
     from trailtr_pl.errors import DatasetConfigError
-    from trailtr_pl.evaluate_map import metric_settings, score_map
     from trailtr_pl.evaluation import check_ground_truth, format_results, score_tiles, split_loader
     from trailtr_pl.format import META_FILE, read_meta
+    from trailtr_pl.mapping.build import MapModel, build_maps, output_plan, settings_on_grid
+    from trailtr_pl.mapping.map_score import metric_settings, score_map
     from trailtr_pl.mapping.store import safe_component
-    from trailtr_pl.predict import MapModel, build_maps, output_plan, settings_on_grid
 
     began = time.perf_counter()
     split, names = _check_settings(cfg)
