@@ -35,7 +35,7 @@ fi
 # The tuned rule-based baseline (nothing to train: evaluated on the validation tiles of Tables 3-5).
 [[ -n "${SKIP_RULE_BASED:-}" ]] || train experiment=table3_sigma model=rule_based sigma=1
 train experiment=table3_sigma sigma=0,4,8
-train experiment=table5_augmentation data.augment=false trainer.max_steps=600
+train experiment=table5_augmentation data.augment=false +trainer.max_steps=600
 train experiment=table4_channels +channels=bins1_nospeed,bins1,bins4
 # Not a paper table: the same default trained on generated + real-street towns (issue 15), for the
 # real-data comparison against the default seeds.
