@@ -42,6 +42,18 @@ def test_fast_dev_run_every_model(compose_cfg, tiny_town, model):
     assert record["metrics"]["val/AP"] == metrics["val/AP"]
 
 
+def test_max_steps_inside_an_epoch_still_validates_at_the_end(compose_cfg, tiny_town):
+    # Validation every 5 epochs, but training stops after 2 steps of the first: the run validates once at
+    # the end, so metrics.json has val figures (Table 5's fixed-tile job had none before this).
+    run = [a for a in folder_run(tiny_town, "model.net.num_layers=1") if "fast_dev_run" not in a]
+    cfg = compose_cfg([*run, "+trainer.max_steps=2", "trainer.max_epochs=5", "trainer.check_val_every_n_epoch=5",
+                       "data.tiles_per_epoch=16", "data.batch_size=2", "data.num_workers=0"])
+    metrics = train(cfg)
+    assert "val/AP" in metrics and 0.0 <= metrics["val/AP"] <= 1.0
+    record = json.loads((Path(cfg.paths.output_dir) / "metrics.json").read_text())
+    assert record["global_step"] == 2 and record["metrics"]["val/AP"] == metrics["val/AP"]
+
+
 @pytest.mark.parametrize("logger", options("logger"))
 def test_fast_dev_run_every_logger(compose_cfg, tiny_town, logger):
     cfg = compose_cfg(folder_run(tiny_town, f"logger={logger}", "model.net.num_layers=1"))

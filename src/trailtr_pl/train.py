@@ -100,6 +100,10 @@ def train(cfg: DictConfig) -> dict[str, float]:
             else:
                 trainer.fit(module, datamodule=datamodule, ckpt_path=ckpt_path, weights_only=True)
                 metrics = scalar_metrics(trainer.callback_metrics)
+                if stop_requested() is None and "val/AP" not in metrics and "val" in getattr(datamodule, "datasets", {}):
+                    # max_steps ended training inside an epoch, before its validation: validate once at the end
+                    trainer.validate(module, datamodule=datamodule)
+                    metrics |= scalar_metrics(trainer.callback_metrics)
                 if stop_requested() is None and cfg.get("test"):
                     best = getattr(trainer.checkpoint_callback, "best_model_path", "") or None
                     trainer.test(module, datamodule=datamodule, ckpt_path=best if best else None, weights_only=True)
