@@ -35,11 +35,11 @@ from pathlib import Path
 from typing import Any
 
 from trailtr_pl.errors import ConfigError
+from trailtr_pl.sweep_summary import METRIC_COLUMNS
 
 CHECKPOINT, BASELINE = "checkpoint", "rule-based"
-# Tile metrics shown in the tables (CenterlineAP keys), with their column names.
-TILE_COLUMNS = (("AP", "AP"), ("AP@0.5", "AP@0.5"), ("AP@1.0", "AP@1.0"), ("AP@1.5", "AP@1.5"),
-                ("AP_directed", "directed AP"))
+# Tile metrics shown in the tables (CenterlineAP keys), with their column names: those of the sweep tables.
+TILE_COLUMNS = METRIC_COLUMNS
 
 
 @dataclass(frozen=True)

@@ -202,11 +202,8 @@ def merge_sweeps(primary: Sweep, extras: Sequence[tuple[Sweep, dict[str, str]]])
         given = "".join(f" {k}={v}" for k, v in labels.items())
         notes.append(f"jobs {first}–{number - 1} come from `{sweep.directory}` ({sweep.command}){given}")
         commits += [job.git_commit for job in sweep.jobs if job.git_commit]
-    if primary.commits is not None or commits:
-        base = primary.commits if primary.commits is not None else [j.git_commit for j in primary.jobs if j.git_commit]
-        merged_commits = sorted(set(base) | set(commits))
-    else:
-        merged_commits = None
+    # Without recorded commits the summary reads them off the jobs, merged ones included.
+    merged_commits = None if primary.commits is None else sorted(set(primary.commits) | set(commits))
     return Sweep(primary.name, primary.directory, primary.command, jobs, notes, merged_commits)
 
 
