@@ -11,13 +11,22 @@
 # augmentation on, score head on). It is run once, with seeds 0, 1 and 2, in a sweep of its own
 # (`default_seeds`); each table sweep then runs only its other rows, and the summaries merge the default
 # rows and the tuned rule-based baseline in (`python -m trailtr_pl.summarize DIR --with DIR2 ...`; the
-# README's "Paper tables" section lists the commands). To fit a session, Table 3 drops sigma = 2 and
-# Table 4 drops 12 and 36 bins (the paper's rows closest to the default: 44.6 / 43.4 / 43.2 AP).
+# README's "Paper tables" section lists the commands). Table 3 runs sigma = 2 and
+# Table 4 runs 12 and 36 bins last (the paper's rows closest to the default: 44.6 / 43.4 / 43.2 AP).
+# The second session (sigma 2, 12 and 36 bins, score head, Tables 2 and 1) is the tail of this script:
+#   START_AT=7 sweeps/rerun_tables.sh > outputs/rerun_tables.log 2>&1   # skips the first 6 train jobs
 # Table 5's fixed-tile job is capped at the augmented run's 600 steps (equal optimisation steps; its wall
 # time is in the summary), where a plain epoch of fixed tiles is longer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-train() { echo "=== $(date -u +%H:%M:%S) train $*"; python -m trailtr_pl.train --multirun "$@"; }
+# START_AT=N skips the first N-1 train jobs below (numbered in the log), to continue an interrupted rerun.
+job=0
+train() {
+  job=$((job + 1))
+  if (( job < ${START_AT:-1} )); then echo "=== skip job ${job}: train $*"; return; fi
+  echo "=== $(date -u +%H:%M:%S) job ${job}: train $*"
+  python -m trailtr_pl.train --multirun "$@"
+}
 
 # Every dataset cache first (reused when it is there). SKIP_DEFAULT_SEEDS=1 skips those and the default
 # seeds (to continue a rerun whose default-seed sweep already ran).
@@ -46,4 +55,7 @@ train experiment=score_head model.net.score_head=false
 train experiment=table2_sensor_source sensor_source=camera_lidar,radar
 [[ -n "${SKIP_RULE_BASED:-}" ]] || train experiment=table1_generalisation model=rule_based
 train experiment=table1_generalisation dataset=sim_organic_original,sim_grid_to_organic,sim_grid_to_osm,sim_combined
+# The rows closest to the default, dropped from the first session.
+train experiment=table3_sigma sigma=2
+train experiment=table4_channels +channels=bins12,bins36
 echo "=== $(date -u +%H:%M:%S) all sweeps done"
