@@ -10,11 +10,12 @@ from trailtr_pl.data.raster import segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.format import Lane, make_trails, read_lanes
 from trailtr_pl.geometry import clip_polylines_to_rect, polyline_length, resample_polylines
+from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.mapping.map_metric import map_metrics
 from trailtr_pl.mapping.pipeline import MapSettings, build_map, merge_regions, plan_hashes
 from trailtr_pl.mapping.tiling import MapTiling
 
-SETTINGS = MapSettings(tiling=MapTiling(block_m=120.0))
+SETTINGS = MapSettings(grid=PAPER_GRID, tiling=MapTiling.of_grid(PAPER_GRID, block_m=120.0))
 
 
 def _road(length_m: float = 400.0) -> list[Lane]:

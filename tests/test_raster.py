@@ -16,6 +16,7 @@ from trailtr_pl.data.raster import (
     yaw_bins,
 )
 from trailtr_pl.data.tiles import Tile
+from trailtr_pl.grid import PAPER_GRID
 
 
 def reference_counts(segments: Segments, tile: Tile, bins: int, min_speed: float = 1.0):
@@ -216,7 +217,7 @@ def test_log1p_normalises_counts_only():
 
 
 def test_channel_count_follows_settings():
-    tile = Tile(0.0, 0.0, 0.0)
+    tile = Tile.of_grid(PAPER_GRID, 0.0, 0.0, 0.0)
     segs = segment([-2.0, 0.0], [2.0, 0.0])
     assert rasterise(segs, tile, bins=6, speed_channel=True).shape == (7, 100, 200)
     assert rasterise(segs, tile, bins=4, speed_channel=False).shape == (4, 100, 200)

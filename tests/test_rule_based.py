@@ -11,7 +11,7 @@ import yaml
 from trailtr_pl.data.raster import rasterise, segments_from_trails
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.geometry import clip_polylines_to_rect, resample_polylines
-from trailtr_pl.grid import GridSpec
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.metrics.functional import chamfer_distance, mean_tangent_cosine
 from trailtr_pl.model.postprocess import predictions_in_metres
 from trailtr_pl.model.rule_based import RuleBasedExtractor, link_lines
@@ -85,7 +85,7 @@ def two_way_road(direction_deg: float, length_m: float = 120.0) -> tuple[np.ndar
 
 @pytest.mark.parametrize(("tile_theta_deg", "road_deg"), [(0.0, 0.0), (-45.0, 0.0), (0.0, 45.0), (30.0, 100.0)])
 def test_two_way_road_gives_two_opposite_centerlines(tile_theta_deg: float, road_deg: float) -> None:
-    tile = Tile(0.0, 0.0, np.radians(tile_theta_deg))
+    tile = Tile.of_grid(PAPER_GRID, 0.0, 0.0, np.radians(tile_theta_deg))
     forward, backward = two_way_road(road_deg)
     lines, scores = predicted_lines(extractor(), grid_of([forward, backward], tile))
 
@@ -99,7 +99,7 @@ def test_two_way_road_gives_two_opposite_centerlines(tile_theta_deg: float, road
 
 def test_rotated_road_lines_fall_in_their_direction_bins() -> None:
     """A road along 45 degrees in the tile frame: each line heads along its lane, never against it."""
-    tile = Tile(0.0, 0.0, 0.0)
+    tile = Tile.of_grid(PAPER_GRID, 0.0, 0.0, 0.0)
     forward, backward = two_way_road(45.0)
     lines, _ = predicted_lines(extractor(), grid_of([forward, backward], tile))
     headings = np.degrees(np.arctan2(*(lines[:, -1] - lines[:, 0]).numpy()[:, ::-1].T))
@@ -107,7 +107,7 @@ def test_rotated_road_lines_fall_in_their_direction_bins() -> None:
 
 
 def test_curved_lane_gives_one_line_in_driving_direction() -> None:
-    tile = Tile(0.0, 0.0)
+    tile = Tile.of_grid(PAPER_GRID, 0.0, 0.0)
     angle = np.linspace(-np.pi / 2, np.pi / 2, 300)
     # Half circle of radius 12 m, driven counter-clockwise: heading sweeps through four bins.
     lane = np.stack([-10.0 + 12.0 * np.cos(angle), 12.0 * np.sin(angle)], axis=1)
@@ -128,7 +128,7 @@ def test_empty_grid_gives_no_valid_lines() -> None:
 
 def test_output_matches_learned_model_contract() -> None:
     net = extractor(max_lines=5)
-    grid = grid_of(list(two_way_road(0.0)), Tile(0.0, 0.0)).repeat(2, 1, 1, 1)
+    grid = grid_of(list(two_way_road(0.0)), Tile.of_grid(PAPER_GRID, 0.0, 0.0)).repeat(2, 1, 1, 1)
     out = net(grid)
     learned = TrailTR(grid=GridSpec(bins=BINS, num_points=M), backbone="resnet18", d_model=32, num_heads=4,
                       num_layers=1, dim_feedforward=64, num_queries=5, num_queries_one2many=0).eval()
@@ -148,13 +148,13 @@ def test_output_matches_learned_model_contract() -> None:
 
 
 def test_threshold_and_length_filter_suppress_lines() -> None:
-    grid = grid_of(list(two_way_road(0.0)), Tile(0.0, 0.0))
+    grid = grid_of(list(two_way_road(0.0)), Tile.of_grid(PAPER_GRID, 0.0, 0.0))
     assert not extractor(density_threshold=float(grid[:, :BINS].max()) * 2)(grid)["valid"].any()
     assert not extractor(min_length_m=80.0)(grid)["valid"].any()
 
 
 def test_speed_channel_is_ignored_and_channel_count_checked() -> None:
-    tile = Tile(0.0, 0.0)
+    tile = Tile.of_grid(PAPER_GRID, 0.0, 0.0)
     roads = list(two_way_road(0.0))
     with_speed = extractor(speed_channel=True)(grid_of(roads, tile))
     without_speed = extractor(speed_channel=False)(grid_of(roads, tile, speed_channel=False))
@@ -222,7 +222,7 @@ def test_config_instantiates() -> None:
 def test_noisy_trails_on_a_bin_edge_still_give_two_lines(tile_theta_deg: float) -> None:
     """Heading 0 lies on the edge between two of the six bins: noisy trails split their mass between them."""
     rng = np.random.default_rng(0)
-    tile = Tile(0.0, 0.0, np.radians(tile_theta_deg))
+    tile = Tile.of_grid(PAPER_GRID, 0.0, 0.0, np.radians(tile_theta_deg))
     forward, backward = two_way_road(0.0)
     noisy = [lane[::4] + rng.normal(0.0, 0.1, lane[::4].shape) + rng.normal(0.0, 0.2, 2)
              for lane in (forward, backward) for _ in range(5)]

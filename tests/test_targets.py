@@ -12,9 +12,11 @@ from helpers import reference_clip
 from trailtr_pl.data.targets import LaneGraph, tile_targets
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.format import Lane
+from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.synthetic import synthetic_city_lanes
 
-TILE = Tile(cx=0.0, cy=0.0)  # x in [-30, 30], y in [-15, 15]
+TILE = Tile.of_grid(PAPER_GRID, cx=0.0, cy=0.0)  # x in [-30, 30], y in [-15, 15]
+M = PAPER_GRID.num_points
 
 
 def _lane(lane_id: str, pts, successors=(), kind: str = "lane") -> Lane:
@@ -31,7 +33,7 @@ def test_merge_gives_two_paths():
         _lane("b", [[-20, -5], [0, 0]], ["c"]),
         _lane("c", [[0, 0], [20, 0]]),
     ]
-    t = tile_targets(LaneGraph(lanes), TILE)
+    t = tile_targets(LaneGraph(lanes), TILE, num_points=M)
     assert t.points.shape == (2, 20, 2) and t.points.dtype == np.float32
     assert _starts_and_ends(t) == [((-20, 5), (20, 0)), ((-20, -5), (20, 0))]
     assert not t.truncated and t.num_paths_total == 2
@@ -56,28 +58,28 @@ def test_ring_road_with_entry_terminates_with_simple_paths():
     lanes = [_lane("entry", [[-25, -10], [-10, -10]], ["r0"])]
     for i in range(4):
         lanes.append(_lane(f"r{i}", [ring[i], ring[(i + 1) % 4]], [f"r{(i + 1) % 4}"]))
-    t = tile_targets(LaneGraph(lanes), TILE)
+    t = tile_targets(LaneGraph(lanes), TILE, num_points=M)
     # Clipping to |y| <= 15 keeps the ring whole: entry, then one lap ending where r0 would repeat.
     assert len(t.points) == 1
     np.testing.assert_allclose(t.points[0, 0], [-25, -10])
     np.testing.assert_allclose(t.points[0, -1], [-10, -10], atol=1e-5)
     assert LineString(t.points[0]).length == pytest.approx(15 + 80, rel=0.05)
     # A ring with no entry starts at its first lane.
-    ring_only = tile_targets(LaneGraph(lanes[1:]), TILE)
+    ring_only = tile_targets(LaneGraph(lanes[1:]), TILE, num_points=M)
     assert len(ring_only.points) == 1
     np.testing.assert_allclose(ring_only.points[0, 0], ring[0])
 
 
 def test_clipped_reentry_gives_separate_paths():
     u_turn = _lane("u", [[-20, 0], [40, 0], [40, 5], [-20, 5]])
-    t = tile_targets(LaneGraph([u_turn]), TILE)
+    t = tile_targets(LaneGraph([u_turn]), TILE, num_points=M)
     assert _starts_and_ends(t) == [((-20, 0), (30, 0)), ((30, 5), (-20, 5))]
     assert t.num_paths_total == 2
 
 
 def test_successor_outside_tile_is_not_joined():
     lanes = [_lane("a", [[-20, 0], [40, 0]], ["b"]), _lane("b", [[40, 0], [40, 10], [20, 10]])]
-    t = tile_targets(LaneGraph(lanes), TILE)
+    t = tile_targets(LaneGraph(lanes), TILE, num_points=M)
     assert _starts_and_ends(t) == [((-20, 0), (30, 0)), ((30, 10), (20, 10))]
 
 
@@ -98,34 +100,34 @@ def test_chain_of_connectors_is_one_path():
 def test_degenerate_paths_are_dropped():
     corner = _lane("corner", [[29.5, 20], [29.5, 14.5], [40, 14.5]])  # 0.5 + 0.5 m inside the tile
     keep = _lane("keep", [[-10, 0], [10, 0]])
-    t = tile_targets(LaneGraph([corner, keep]), TILE, min_path_length_m=1.5)
+    t = tile_targets(LaneGraph([corner, keep]), TILE, min_path_length_m=1.5, num_points=M)
     assert _starts_and_ends(t) == [((-10, 0), (10, 0))]
     assert t.num_paths_total == 2
-    assert len(tile_targets(LaneGraph([corner, keep]), TILE, min_path_length_m=0.9).points) == 2
+    assert len(tile_targets(LaneGraph([corner, keep]), TILE, min_path_length_m=0.9, num_points=M).points) == 2
 
 
 def test_empty_tile():
     t = tile_targets(LaneGraph([_lane("far", [[500, 0], [600, 0]])]), TILE, num_points=7)
     assert t.points.shape == (0, 7, 2) and t.points_norm.shape == (0, 7, 2)
     assert t.num_paths_total == 0 and not t.truncated
-    assert tile_targets(LaneGraph([]), TILE).points.shape == (0, 20, 2)
+    assert tile_targets(LaneGraph([]), TILE, num_points=M).points.shape == (0, 20, 2)
 
 
 def test_truncation_on_dense_grid_is_fast():
     lanes = synthetic_city_lanes(blocks_x=4, blocks_y=4, block_m=12.0, junction_radius_m=3.0)
     graph = LaneGraph(lanes)
     t0 = time.perf_counter()
-    t = tile_targets(graph, Tile(cx=24.0, cy=24.0), max_paths=50, count_limit=300)
+    t = tile_targets(graph, Tile.of_grid(PAPER_GRID, cx=24.0, cy=24.0), max_paths=50, count_limit=300, num_points=M)
     assert time.perf_counter() - t0 < 2.0
     assert t.truncated and t.num_paths_total == 300 and len(t.points) == 50
-    again = tile_targets(graph, Tile(cx=24.0, cy=24.0), max_paths=50, count_limit=300)
+    again = tile_targets(graph, Tile.of_grid(PAPER_GRID, cx=24.0, cy=24.0), max_paths=50, count_limit=300, num_points=M)
     np.testing.assert_array_equal(again.points, t.points)
 
 
 def test_rotated_tile_points_inside_and_in_tile_frame():
     lanes = synthetic_city_lanes(blocks_x=3, blocks_y=3)
-    tile = Tile(cx=90.0, cy=80.0, theta=0.7)
-    t = tile_targets(LaneGraph(lanes), tile)
+    tile = Tile.of_grid(PAPER_GRID, cx=90.0, cy=80.0, theta=0.7)
+    t = tile_targets(LaneGraph(lanes), tile, num_points=M)
     assert len(t.points) > 0
     assert np.all(np.abs(t.points[..., 0]) <= 30 + 1e-4) and np.all(np.abs(t.points[..., 1]) <= 15 + 1e-4)
     assert np.all((t.points_norm >= -1e-6) & (t.points_norm <= 1 + 1e-6))
@@ -187,8 +189,8 @@ def test_agrees_with_slow_reference_on_city_tiles(seed):
     graph = LaneGraph(lanes)
     rng = np.random.default_rng(seed)
     for _ in range(3):
-        tile = Tile(
-            cx=float(rng.uniform(0, 150)), cy=float(rng.uniform(0, 150)), theta=float(rng.uniform(-3, 3))
+        tile = Tile.of_grid(
+            PAPER_GRID, cx=float(rng.uniform(0, 150)), cy=float(rng.uniform(0, 150)), theta=float(rng.uniform(-3, 3))
         )
         ours = tile_targets(graph, tile, num_points=12).points
         ref = _reference_targets(lanes, tile, 12)

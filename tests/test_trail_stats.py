@@ -15,6 +15,7 @@ from hydra_overrides import SMALL_TILE
 from trailtr_pl.data.tiles import grid_tiles
 from trailtr_pl.errors import ConfigError
 from trailtr_pl.format import DatasetMeta, Lane, TrailFormatError, make_trails, read_dataset, write_dataset
+from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.trail_stats import (
     STATISTICS,
     StatsSettings,
@@ -104,7 +105,7 @@ def test_lattice_tile_index_matches_rectangle_tests(seed):
     """Against the literal half-open rectangle test of each tile (with empty tiles left out)."""
     rng = np.random.default_rng(seed)
     occupied = rng.uniform([0, 0], [200, 90], (40, 2))
-    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, occupied=occupied)
+    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, resolution_m=0.3, occupied=occupied)
     centres = np.array([[tile.cx, tile.cy] for tile in tiles])
     points = rng.uniform([-30, -30], [230, 120], (3000, 2))
     expected = np.full(len(points), -1)
@@ -116,7 +117,7 @@ def test_lattice_tile_index_matches_rectangle_tests(seed):
 
 
 def test_lattice_tile_index_refuses_overlapping_tiles():
-    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, stride_fraction=0.5)
+    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, resolution_m=0.3, stride_fraction=0.5)
     centres = np.array([[tile.cx, tile.cy] for tile in tiles])
     with pytest.raises(ValueError, match="lattice"):
         lattice_tile_index(np.zeros((1, 2)), centres, 60.0, 30.0)
@@ -247,7 +248,7 @@ def _road_dataset(path: Path, *, lefthand: bool = False) -> Path:
 @pytest.mark.parametrize("lefthand", [False, True])
 def test_measure_dataset_on_a_known_road(tmp_path, lefthand):
     data = measure_dataset(read_dataset(_road_dataset(tmp_path / "road", lefthand=lefthand), derive=False),
-                           settings=StatsSettings(min_tile_lane_m=10.0))
+                           settings=StatsSettings(min_tile_lane_m=10.0), grid=PAPER_GRID)
     v = data.values
     # +0.3 m towards the kerb, whichever side the kerb is on; headings of motion along the lane
     np.testing.assert_allclose(v["lateral_offset_lane_m"], 0.3, atol=1e-9)
@@ -284,7 +285,7 @@ def test_offset_on_a_connector_counts_as_connector(tmp_path):
 
     trails = pd.concat([dataset.trails, extra], ignore_index=True)
     write_dataset(tmp_path / "road2", dataset.meta, trails, dataset.lanes)
-    v = measure_dataset(read_dataset(tmp_path / "road2", derive=False)).values
+    v = measure_dataset(read_dataset(tmp_path / "road2", derive=False), grid=PAPER_GRID).values
     assert len(v["lateral_offset_connector_m"]) >= 7
     np.testing.assert_allclose(np.median(v["lateral_offset_connector_m"]), -0.2, atol=1e-6)
     assert "yaw_vs_motion_deg" in v  # from the other cars; the turner has no stored yaw
@@ -293,7 +294,7 @@ def test_offset_on_a_connector_counts_as_connector(tmp_path):
 def test_without_lanes_only_trail_statistics(tmp_path):
     dataset = read_dataset(_road_dataset(tmp_path / "road"), derive=False)
     write_dataset(tmp_path / "bare", dataset.meta, dataset.trails)
-    data = measure_dataset(read_dataset(tmp_path / "bare", derive=False))
+    data = measure_dataset(read_dataset(tmp_path / "bare", derive=False), grid=PAPER_GRID)
     assert {"speed_mps", "gap_s", "track_length_m"} <= set(data.values)
     assert "lateral_offset_lane_m" not in data.values and "tile_has_gt" not in data.values
     assert "no lanes.geojson" in data.notes[0]

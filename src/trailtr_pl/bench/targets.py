@@ -14,6 +14,7 @@ import numpy as np
 
 from trailtr_pl.data.targets import LaneGraph, tile_targets
 from trailtr_pl.data.tiles import Tile
+from trailtr_pl.grid import PAPER_GRID  # the paper's grid: this benchmark has no config
 from trailtr_pl.synthetic import synthetic_city_lanes
 
 
@@ -31,7 +32,7 @@ def main(argv: list[str]) -> None:
     rng = np.random.default_rng(args.seed)
     extent = args.blocks * args.block_m
     tiles = [
-        Tile(cx=float(x), cy=float(y), theta=float(th))
+        Tile.of_grid(PAPER_GRID, float(x), float(y), float(th))
         for x, y, th in zip(
             rng.uniform(0, extent, args.tiles),
             rng.uniform(0, extent, args.tiles),
@@ -41,7 +42,7 @@ def main(argv: list[str]) -> None:
     ]
     near = [len(graph.lanes_in_box(**_world_box(t))) for t in tiles]
     t0 = time.perf_counter()
-    results = [tile_targets(graph, t) for t in tiles]
+    results = [tile_targets(graph, t, num_points=PAPER_GRID.num_points) for t in tiles]
     elapsed = time.perf_counter() - t0
     counts = np.array([len(r.points) for r in results])
     print(f"lanes={len(lanes)} graph_build_ms={build_s * 1e3:.1f}")
@@ -53,7 +54,8 @@ def main(argv: list[str]) -> None:
 
 
 def _world_box(tile: Tile) -> dict[str, float]:
-    corners = tile.tile_to_world(np.array([[-30.0, -15.0], [30.0, -15.0], [30.0, 15.0], [-30.0, 15.0]]))
+    w, h = tile.width_m / 2, tile.height_m / 2
+    corners = tile.tile_to_world(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]))
     return dict(
         xmin=corners[:, 0].min(), ymin=corners[:, 1].min(), xmax=corners[:, 0].max(), ymax=corners[:, 1].max()
     )

@@ -19,7 +19,6 @@ import numpy as np
 from trailtr_pl.data.paths import enumerate_paths
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.geometry import clip_polylines_to_rect, resample_polylines
-from trailtr_pl.grid import PAPER_GRID
 
 if TYPE_CHECKING:
     from trailtr_pl.format import Lane
@@ -89,7 +88,7 @@ def tile_targets(
     graph: LaneGraph,
     tile: Tile,
     *,
-    num_points: int = PAPER_GRID.num_points,
+    num_points: int,
     max_paths: int = 200,
     min_path_length_m: float = 1.0,
     count_limit: int = 1000,

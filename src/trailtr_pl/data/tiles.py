@@ -19,17 +19,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trailtr_pl.grid import PAPER_GRID, GridSpec
+from trailtr_pl.grid import GridSpec
 
 
 @dataclass(frozen=True)
 class Tile:
     cx: float
     cy: float
-    theta: float = 0.0
-    width_m: float = PAPER_GRID.tile_width_m
-    height_m: float = PAPER_GRID.tile_height_m
-    resolution_m: float = PAPER_GRID.resolution_m
+    theta: float
+    width_m: float
+    height_m: float
+    resolution_m: float
 
     @classmethod
     def of_grid(cls, grid: GridSpec, cx: float = 0.0, cy: float = 0.0, theta: float = 0.0) -> Tile:
@@ -84,8 +84,7 @@ def _axis_centres(lo: float, hi: float, size: float, stride: float) -> np.ndarra
     return (lo + hi) / 2 - span / 2 + stride * np.arange(count)
 
 
-def grid_tiles(bounds: tuple[float, float, float, float], *, width_m: float = PAPER_GRID.tile_width_m,
-               height_m: float = PAPER_GRID.tile_height_m, resolution_m: float = PAPER_GRID.resolution_m,
+def grid_tiles(bounds: tuple[float, float, float, float], *, width_m: float, height_m: float, resolution_m: float,
                stride_m: float | tuple[float, float] | None = None,
                stride_fraction: float = 1.0, occupied: np.ndarray | None = None) -> list[Tile]:
     """Axis-aligned (theta = 0) tiles covering ``bounds``, row by row from the lowest y.
@@ -185,9 +184,8 @@ def _rows_in(rows: np.ndarray, table: np.ndarray) -> np.ndarray:
     return np.isin(key_rows, key_table)
 
 
-def sample_tile(rng: np.random.Generator, *, area: SamplingArea, width_m: float = PAPER_GRID.tile_width_m,
-                height_m: float = PAPER_GRID.tile_height_m, resolution_m: float = PAPER_GRID.resolution_m,
-                rotate: bool = True) -> Tile:
+def sample_tile(rng: np.random.Generator, *, area: SamplingArea, width_m: float, height_m: float,
+                resolution_m: float, rotate: bool = True) -> Tile:
     """A random tile: centre uniform over ``area``, heading uniform in [-pi, pi) (0 when not ``rotate``)."""
     cx, cy = area.sample_centre(rng)
     theta = float(rng.uniform(-np.pi, np.pi)) if rotate else 0.0

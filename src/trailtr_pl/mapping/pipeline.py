@@ -37,7 +37,7 @@ from trailtr_pl.data.tiles import Tile
 from trailtr_pl.format import Lane, validate_lanes
 from trailtr_pl.format.lanes import encode_lanes
 from trailtr_pl.geometry import polyline_length
-from trailtr_pl.grid import PAPER_GRID, GridSpec
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.mapping.lane_graph import GraphSettings, build_lane_graph
 from trailtr_pl.mapping.stitch import StitchSettings, stitch_block
 from trailtr_pl.mapping.store import (
@@ -72,8 +72,8 @@ class MapSettings:
     """Everything the map pipeline is configured with: the network's ``grid`` (trail grid, tile size and
     points per line), how the area is tiled, stitched and linked, and the inference batch size."""
 
-    grid: GridSpec = PAPER_GRID
-    tiling: MapTiling = field(default_factory=MapTiling)
+    grid: GridSpec
+    tiling: MapTiling
     stitch: StitchSettings = field(default_factory=StitchSettings)
     graph: GraphSettings = field(default_factory=GraphSettings)
     batch_size: int = 8

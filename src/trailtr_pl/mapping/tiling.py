@@ -21,7 +21,7 @@ import numpy as np
 
 from trailtr_pl.data.raster import Segments
 from trailtr_pl.data.tiles import Tile
-from trailtr_pl.grid import PAPER_GRID, GridSpec
+from trailtr_pl.grid import GridSpec
 
 Block = tuple[int, int]
 # Segments passing this close to a tile are part of its content hash (footprint half width plus smoothing).
@@ -30,9 +30,9 @@ HASH_PAD_M = 3.0
 
 @dataclass(frozen=True)
 class MapTiling:
-    width_m: float = PAPER_GRID.tile_width_m
-    height_m: float = PAPER_GRID.tile_height_m
-    resolution_m: float = PAPER_GRID.resolution_m
+    width_m: float
+    height_m: float
+    resolution_m: float
     stride_fraction: float = 0.5
     block_m: float = 240.0
     margin_m: float = 10.0
