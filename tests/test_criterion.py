@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from trailtr_pl.grid import GridSpec
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.model.criterion import SetCriterion
 
 M = 6
@@ -34,7 +34,7 @@ def test_perfect_prediction_has_zero_geometry_loss():
     for b, g in enumerate(gt):
         pred[b, 1 : 1 + len(g)] = g
         logits[b, 1 : 1 + len(g)] = 20.0
-    losses = SetCriterion()(outputs_from(pred, logits, aux=1), [{"points": g} for g in gt])
+    losses = SetCriterion(grid=PAPER_GRID)(outputs_from(pred, logits, aux=1), [{"points": g} for g in gt])
     for key in ("loss_pts", "loss_dir", "d0.loss_pts", "d0.loss_dir"):
         assert losses[key].item() == pytest.approx(0.0, abs=1e-5), key
     assert losses["loss_cls"].item() < 1e-6
@@ -44,7 +44,7 @@ def test_perfect_prediction_has_zero_geometry_loss():
 def test_empty_targets():
     pred = torch.rand(2, 4, M, 2, requires_grad=True)
     logits = torch.zeros(2, 4, 1, requires_grad=True)
-    losses = SetCriterion()(outputs_from(pred, logits, aux=1), [{"points": torch.zeros(0, M, 2)}] * 2)
+    losses = SetCriterion(grid=PAPER_GRID)(outputs_from(pred, logits, aux=1), [{"points": torch.zeros(0, M, 2)}] * 2)
     assert losses["loss_pts"].item() == 0.0 and losses["loss_dir"].item() == 0.0
     # All queries are negatives, num_gt clamps to 1: focal sum over the 8 queries at p = 0.5.
     expected = 2.0 * 8 * (1 - 0.25) * 0.5**2 * math.log(2)
@@ -59,7 +59,7 @@ def test_point_loss_is_summed_per_line_and_normalised_by_num_gt():
     pred = torch.zeros(2, 3, M, 2)
     for b, g in enumerate(gt):
         pred[b, : len(g)] = g + 0.01  # every coordinate off by 0.01
-    criterion = SetCriterion(weight_pts=1.0)
+    criterion = SetCriterion(grid=PAPER_GRID, weight_pts=1.0)
     losses = criterion(outputs_from(pred), [{"points": g} for g in gt])
     # Per matched line: M points x 2 coords x 0.01; three lines over num_gt = 3.
     assert losses["loss_pts"].item() == pytest.approx(M * 2 * 0.01, rel=1e-4)
@@ -84,7 +84,7 @@ def test_one2many_repeats_the_targets():
     o2m = gt.repeat(k, 1, 1)[None] + 0.01  # (1, k*2, M, 2): k copies, every coordinate off by 0.01
     outputs = outputs_from(gt[None].clone())
     outputs["one2many"] = outputs_from(torch.cat([o2m, torch.rand(1, 4, M, 2, generator=gen)], dim=1))
-    criterion = SetCriterion(weight_pts=1.0, one2many_repeats=k, one2many_weight=0.5)
+    criterion = SetCriterion(grid=PAPER_GRID, weight_pts=1.0, one2many_repeats=k, one2many_weight=0.5)
     losses = criterion(outputs, [{"points": gt}])
     assert losses["loss_pts"].item() == pytest.approx(0.0, abs=1e-6)
     # All k*2 copies matched, normalised by k*2 GT lines, scaled by lambda = 0.5.
@@ -111,9 +111,9 @@ def test_quality_targets_rank_close_matches_above_far_ones():
 
 
 def test_one2many_fill_caps_the_repeats():
-    capped = SetCriterion(one2many_repeats=6, one2many_max_fill=0.5)
+    capped = SetCriterion(grid=PAPER_GRID, one2many_repeats=6, one2many_max_fill=0.5)
     assert [capped.repeats(n, 30) for n in (1, 2, 5, 10, 20)] == [6, 6, 3, 1, 1]
-    assert SetCriterion(one2many_repeats=6).repeats(20, 30) == 6  # uncapped: MapTRv2's fixed k
+    assert SetCriterion(grid=PAPER_GRID, one2many_repeats=6).repeats(20, 30) == 6  # uncapped: MapTRv2's fixed k
 
 
 def reference_dense_targets(lines_norm, size, grid_size, stride, directions, metres, samples_per_point=4):
@@ -159,7 +159,7 @@ def test_dense_loss_is_part_of_the_total():
     gt = [lines(2, gen)]
     out = outputs_from(torch.rand(1, 4, M, 2, generator=gen), torch.zeros(1, 4, 1))
     out |= {"dense_logits": torch.zeros(1, 9, 15, 30, requires_grad=True), "grid_size": (60, 120), "dense_stride": 4}
-    losses = SetCriterion(weight_dense=1.0)(out, [{"points": g} for g in gt])
+    losses = SetCriterion(grid=PAPER_GRID, weight_dense=1.0)(out, [{"points": g} for g in gt])
     assert losses["loss_dense"].item() > 0
     losses["loss"].backward()
     assert out["dense_logits"].grad.abs().sum() > 0

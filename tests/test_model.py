@@ -7,7 +7,7 @@ import torch
 import torch.nn.functional as F
 import torchvision
 
-from trailtr_pl.grid import GridSpec
+from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.criterion import SetCriterion
 from trailtr_pl.model.decoder import Decoder
@@ -82,7 +82,7 @@ def test_without_score_head():
     out = model(torch.randn(2, 3, H, W))
     assert "pred_logits" not in out and "one2many" not in out
     assert all("pred_logits" not in aux for aux in out["aux_outputs"])
-    losses = SetCriterion()(out, [{"points": torch.rand(2, M, 2)}, {"points": torch.rand(1, M, 2)}])
+    losses = SetCriterion(grid=PAPER_GRID)(out, [{"points": torch.rand(2, M, 2)}, {"points": torch.rand(1, M, 2)}])
     assert "loss_cls" not in losses and losses["loss"].requires_grad
 
 
@@ -161,7 +161,7 @@ def test_overfits_one_batch():
             dense = F.interpolate(line.T[None], size=200, mode="linear", align_corners=True)[0].T
             grid[b, 0, (dense[:, 1] * H).long().clamp(0, H - 1), (dense[:, 0] * W).long().clamp(0, W - 1)] = 1
     model = tiny(dropout=0.0, num_queries=8, num_queries_one2many=16)
-    criterion = SetCriterion(one2many_repeats=2)
+    criterion = SetCriterion(grid=PAPER_GRID, one2many_repeats=2)
     targets = [{"points": g} for g in gts]
     optimiser = torch.optim.AdamW(model.parameters(), lr=1e-3)
     for _ in range(150):
@@ -196,7 +196,7 @@ def test_dense_head_and_nms_outputs():
     assert out["dense_logits"].shape == (2, 9, H // 4, W // 4)
     assert out["grid_size"] == (H, W) and out["dense_stride"] == 4
     assert "valid" not in out  # NMS is for inference only
-    losses = SetCriterion()(out, [{"points": torch.rand(2, M, 2)}, {"points": torch.rand(1, M, 2)}])
+    losses = SetCriterion(grid=PAPER_GRID)(out, [{"points": torch.rand(2, M, 2)}, {"points": torch.rand(1, M, 2)}])
     assert losses["loss_dense"].requires_grad
     model.eval()
     with torch.no_grad():

@@ -44,7 +44,7 @@ def summarise_dataset(
     min_support_fraction: float = 0.5,
     yaw_tolerance_deg: float = 30.0,
     max_paths: int = 200,
-    grid: GridSpec = PAPER_GRID,
+    grid: GridSpec,
 ) -> DatasetSummary:
     """Support-filter the lanes of one dataset folder and count GT paths on its tile grid (tiles of ``grid``'s
     size and resolution, paths of ``grid.num_points`` points).
@@ -129,6 +129,7 @@ def summarise_all(args: argparse.Namespace) -> None:
             min_support_fraction=args.min_support,
             yaw_tolerance_deg=args.yaw_tolerance_deg,
             max_paths=args.max_paths,
+            grid=PAPER_GRID,  # the paper's grid: this entry point has no config
         )
         summaries.append(s)
         print(

@@ -388,17 +388,15 @@ def _even(count: int, limit: int | None) -> np.ndarray:
 
 
 def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSettings(),
-                    grid: GridSpec | None = None, targets: TargetSettings | None = None,
+                    grid: GridSpec, targets: TargetSettings | None = None,
                     progress: bool = False) -> DatasetValues:
     """Every statistic of ``STATISTICS`` for one dataset read with ``read_dataset(path, derive=False)``
     (stored yaw/speed, NaN where unknown); lane-based ones only when it has lanes. ``grid``: the tiles and
-    points per GT line (default: the paper grid)."""
+    points per GT line."""
     from trailtr_pl.data.dataset import GridTileDataset, TargetSettings, prepare_trails
     from trailtr_pl.data.targets import tile_targets
     from trailtr_pl.format import derive_motion
-    from trailtr_pl.grid import PAPER_GRID
 
-    grid = grid or PAPER_GRID
     targets = targets or TargetSettings()
     out = DatasetValues(dataset.meta.name)
     trails = dataset.trails

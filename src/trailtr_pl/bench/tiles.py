@@ -26,8 +26,7 @@ from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.synthetic import road_grid_dataset
 
 
-def loop_rasterise(segments: Segments, tile: Tile, *, bins: int = PAPER_GRID.bins, sigma: float = PAPER_GRID.sigma,
-                   min_speed_mps: float = 1.0) -> np.ndarray:
+def loop_rasterise(segments: Segments, tile: Tile, *, bins: int, sigma: float, min_speed_mps: float) -> np.ndarray:
     """The straightforward rasteriser: for each segment, test every cell centre of the grid."""
     height, width = tile.shape
     xs = -tile.width_m / 2 + (np.arange(width) + 0.5) * tile.resolution_m
@@ -113,7 +112,8 @@ def main(argv: list[str]) -> None:
     segments = source.segments.take(source.index.query(busiest))
     reps = max(3, args.tiles // 40)
     _, fast_ms = _rate(lambda i: rasterise(segments, busiest, sigma=args.sigma), reps * 5)
-    _, loop_ms = _rate(lambda i: loop_rasterise(segments, busiest, sigma=args.sigma), reps, repeats=1)
+    _, loop_ms = _rate(lambda i: loop_rasterise(segments, busiest, bins=grid.bins, sigma=grid.sigma,
+                                                min_speed_mps=grid.min_speed_mps), reps, repeats=1)
     print(f"busiest grid tile ({len(segments)} segments): vectorised {fast_ms:.2f} ms, per-segment loop "
           f"{loop_ms:.1f} ms, speed-up x{loop_ms / fast_ms:.0f}")
 

@@ -31,7 +31,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 from torchvision.ops import sigmoid_focal_loss
 
-from trailtr_pl.grid import PAPER_GRID, GridSpec
+from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics.functional import chamfer_distance
 from trailtr_pl.model.headings import heading_bins
 from trailtr_pl.model.matcher import HungarianMatcher
@@ -41,7 +41,7 @@ class SetCriterion(nn.Module):
     """
     Args:
         matcher: assignment of queries to GT lines; default ``HungarianMatcher()`` (costs 2 focal, 5 L1).
-        grid: the tile grid, whose tile size measures edge directions in metres (default: the paper's).
+        grid: the tile grid, whose tile size measures edge directions in metres.
         weight_cls, weight_pts, weight_dir: loss weights (MapTRv2: 2, 5, 0.005).
         focal_alpha, focal_gamma: focal loss parameters.
         one2many_repeats: k, how often the GT is repeated for the one-to-many group.
@@ -58,7 +58,7 @@ class SetCriterion(nn.Module):
         self,
         *,
         matcher: HungarianMatcher | None = None,
-        grid: GridSpec = PAPER_GRID,
+        grid: GridSpec,
         weight_cls: float = 2.0,
         weight_pts: float = 5.0,
         weight_dir: float = 0.005,
