@@ -141,6 +141,7 @@ def test_average_precision_without_predictions_is_zero_per_threshold():
     ({"num_sample_points": 1}, "num_sample_points"),
     ({"num_sample_points": 10.5}, "num_sample_points"),
     ({"mask_resolution": 0.0}, "mask_resolution"),
+    ({"use_mask": True}, "mask_resolution"),  # no default cell size: the grid's resolution is required
     ({"buffer_radius": -2.0}, "buffer_radius"),
 ])
 def test_constructor_rejects_bad_arguments(kwargs, message):
@@ -150,7 +151,7 @@ def test_constructor_rejects_bad_arguments(kwargs, message):
 
 def test_update_rejects_bad_inputs():
     gt = straight_lanes([0.0])
-    metric = CenterlineAP(use_mask=True)
+    metric = CenterlineAP(use_mask=True, mask_resolution=0.3)
     with pytest.raises(ValueError, match="one entry per tile"):
         metric.update([], [{"lines": gt}])
     with pytest.raises(ValueError, match="mask"):

@@ -11,7 +11,6 @@ from torch import Tensor
 from torchmetrics import Metric
 from torchmetrics.utilities import dim_zero_cat
 
-from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.metrics.functional import (
     all_pairs,
     average_precision,
@@ -31,7 +30,8 @@ class CenterlineAP(Metric):
       input order (stable sorts, per tile and over the dataset; under DDP, dataset-wide ties follow the
       gather order: rank 0's tiles first);
     - ``targets[b] = {"lines": (M, P', 2)}``, plus ``"mask": (H, W) bool`` when ``use_mask``: the trail area,
-      a tile-centred raster with ``mask_resolution`` metres per cell (row 0 = lowest y, see ``data.tiles``).
+      a tile-centred raster with ``mask_resolution`` metres per cell (row 0 = lowest y, see ``data.tiles``;
+      required with ``use_mask``: the grid's ``resolution_m``, there is no default).
 
     Polylines are resampled by arc length to ``num_sample_points`` (also predictions that already have
     that many points, unlike MapTR, which keeps those as they are). Pair distance is the Chamfer
@@ -67,7 +67,7 @@ class CenterlineAP(Metric):
     is_differentiable = False
 
     def __init__(self, thresholds: Sequence[float] = (0.5, 1.0, 1.5), num_sample_points: int = 100,
-                 directed: bool = True, use_mask: bool = False, mask_resolution: float = PAPER_GRID.resolution_m,
+                 directed: bool = True, use_mask: bool = False, mask_resolution: float | None = None,
                  buffer_radius: float | None = 2.0, oracle: bool = False, **kwargs) -> None:
         super().__init__(**kwargs)
         thresholds = tuple(thresholds)
@@ -77,7 +77,10 @@ class CenterlineAP(Metric):
             raise ValueError(f"thresholds must be distinct, got {thresholds!r}")
         if isinstance(num_sample_points, bool) or not isinstance(num_sample_points, int) or num_sample_points < 2:
             raise ValueError(f"num_sample_points must be an integer >= 2, got {num_sample_points!r}")
-        if not (isinstance(mask_resolution, int | float) and math.isfinite(mask_resolution) and mask_resolution > 0):
+        if use_mask and mask_resolution is None:
+            raise ValueError("mask_resolution (the grid's cell size in metres) is required with use_mask")
+        if mask_resolution is not None and not (isinstance(mask_resolution, int | float)
+                                                and math.isfinite(mask_resolution) and mask_resolution > 0):
             raise ValueError(f"mask_resolution must be a positive number of metres, got {mask_resolution!r}")
         if buffer_radius is not None and not (isinstance(buffer_radius, int | float) and buffer_radius > 0):
             raise ValueError(f"buffer_radius must be None or positive metres, got {buffer_radius!r}")
@@ -85,7 +88,7 @@ class CenterlineAP(Metric):
         self.num_sample_points = num_sample_points
         self.directed = directed
         self.use_mask = use_mask
-        self.mask_resolution = float(mask_resolution)
+        self.mask_resolution = None if mask_resolution is None else float(mask_resolution)
         self.buffer_radius = None if buffer_radius is None else float(buffer_radius)
         self.oracle = oracle
 
