@@ -123,3 +123,46 @@ def test_checkpoints_written_before_the_grid_spec_still_load(compose_cfg, tiny_t
 
     with pytest.raises(CheckpointError, match=r"model\.net\.in_channels=6 disagrees with its grid \(5\)"):
         load_trained(old)
+
+
+def test_only_the_grid_spec_carries_a_default_tile_size_resolution_or_num_points():
+    """Issue #14: signatures and dataclass fields in src/ take the tile size, resolution and points per line
+    from a GridSpec their caller passes, never a default of their own (nor the paper grid's, however spelt).
+    Entry points (the CLIs, bench/) may choose ``PAPER_GRID`` in their bodies: a value, not a default."""
+    import ast
+
+    import trailtr_pl
+
+    sized = {"tile_width_m", "tile_height_m", "width_m", "height_m", "resolution_m", "mask_resolution",
+             "num_points", "tile_size_m", "grid"}
+    grid_fields = {"tile_width_m", "tile_height_m", "resolution_m", "num_points", "tile_size_m"}
+
+    def paper(node: ast.AST) -> bool:
+        return any(isinstance(n, ast.Name) and n.id == "PAPER_GRID" for n in ast.walk(node))
+
+    def paper_or_size(node: ast.AST) -> bool:  # PAPER_GRID, or any grid's (an alias's) tile size
+        return paper(node) or any(isinstance(n, ast.Attribute) and n.attr in grid_fields for n in ast.walk(node))
+
+    src = Path(trailtr_pl.__file__).parent
+    found = []
+    for path in sorted(src.rglob("*.py")):
+        if path == src / "grid.py":  # GridSpec's own defaults: the one place they are written down
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            defaults: list[tuple[str, ast.AST]] = []
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                args = node.args
+                positional = args.posonlyargs + args.args
+                defaults += [(a.arg, d) for a, d in zip(positional[len(positional) - len(args.defaults):],
+                                                        args.defaults, strict=True)]
+                defaults += [(a.arg, d) for a, d in zip(args.kwonlyargs, args.kw_defaults, strict=True) if d]
+            elif isinstance(node, ast.ClassDef):  # dataclass fields
+                defaults += [(s.target.id, s.value) for s in node.body if isinstance(s, ast.AnnAssign)
+                             and isinstance(s.target, ast.Name) and s.value is not None]
+            elif isinstance(node, ast.BoolOp) and paper(node):  # ``grid or PAPER_GRID``
+                found.append(f"{path.relative_to(src)}:{node.lineno}: {ast.unparse(node)}")
+            for name, default in defaults:
+                plain_none = isinstance(default, ast.Constant) and default.value is None
+                if (name in sized and not plain_none) or paper_or_size(default):
+                    found.append(f"{path.relative_to(src)}:{default.lineno}: {name}={ast.unparse(default)}")
+    assert not found, "defaults of the tile grid outside GridSpec:\n" + "\n".join(found)

@@ -4,7 +4,8 @@
 (direction bins, the speed channel, smoothing, normalisation and the segments that are drawn) and how many
 points a centerline has. The data module renders tiles with it; the network takes its channel count and
 ``num_points`` from it; the loss, the metric, the rule-based baseline, map inference and the benchmarks
-read the tile size and resolution from it. Nothing else carries a default tile size or resolution.
+read the tile size and resolution from it. Nothing else carries a default tile size, resolution or
+``num_points``: every caller passes its GridSpec (entry points and benchmarks name ``PAPER_GRID``).
 
 The Hydra configs build it once from the top-level ``grid`` node (``conf/train.yaml``), whose values
 are the user-facing keys ``bins``, ``speed_channel``, ``sigma`` and ``data.tile_width_m``,
