@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +19,7 @@ import torch
 from scipy.ndimage import gaussian_filter
 
 from trailtr_pl.data.dataset import GridTileDataset, RandomTileDataset, prepare_trails
-from trailtr_pl.data.raster import Segments, rasterise, segment_yaw, yaw_bins
+from trailtr_pl.data.raster import RasterSettings, Segments, rasterise, segment_yaw, yaw_bins
 from trailtr_pl.data.tiles import Tile, sample_tile
 from trailtr_pl.format import TrailDataset, read_dataset
 from trailtr_pl.grid import PAPER_GRID
@@ -111,7 +111,8 @@ def main(argv: list[str]) -> None:
     busiest = max(val.tiles, key=lambda entry: len(source.index.query(entry[1])))[1]
     segments = source.segments.take(source.index.query(busiest))
     reps = max(3, args.tiles // 40)
-    _, fast_ms = _rate(lambda i: rasterise(segments, busiest, sigma=args.sigma), reps * 5)
+    settings = asdict(RasterSettings.of_grid(grid))
+    _, fast_ms = _rate(lambda i: rasterise(segments, busiest, **settings), reps * 5)
     _, loop_ms = _rate(lambda i: loop_rasterise(segments, busiest, bins=grid.bins, sigma=grid.sigma,
                                                 min_speed_mps=grid.min_speed_mps), reps, repeats=1)
     print(f"busiest grid tile ({len(segments)} segments): vectorised {fast_ms:.2f} ms, per-segment loop "
