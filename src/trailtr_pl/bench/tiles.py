@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -19,15 +19,14 @@ import torch
 from scipy.ndimage import gaussian_filter
 
 from trailtr_pl.data.dataset import GridTileDataset, RandomTileDataset, prepare_trails
-from trailtr_pl.data.raster import Segments, rasterise, segment_yaw, yaw_bins
+from trailtr_pl.data.raster import RasterSettings, Segments, rasterise, segment_yaw, yaw_bins
 from trailtr_pl.data.tiles import Tile, sample_tile
 from trailtr_pl.format import TrailDataset, read_dataset
 from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.synthetic import road_grid_dataset
 
 
-def loop_rasterise(segments: Segments, tile: Tile, *, bins: int = PAPER_GRID.bins, sigma: float = PAPER_GRID.sigma,
-                   min_speed_mps: float = 1.0) -> np.ndarray:
+def loop_rasterise(segments: Segments, tile: Tile, *, bins: int, sigma: float, min_speed_mps: float) -> np.ndarray:
     """The straightforward rasteriser: for each segment, test every cell centre of the grid."""
     height, width = tile.shape
     xs = -tile.width_m / 2 + (np.arange(width) + 0.5) * tile.resolution_m
@@ -112,8 +111,10 @@ def main(argv: list[str]) -> None:
     busiest = max(val.tiles, key=lambda entry: len(source.index.query(entry[1])))[1]
     segments = source.segments.take(source.index.query(busiest))
     reps = max(3, args.tiles // 40)
-    _, fast_ms = _rate(lambda i: rasterise(segments, busiest, sigma=args.sigma), reps * 5)
-    _, loop_ms = _rate(lambda i: loop_rasterise(segments, busiest, sigma=args.sigma), reps, repeats=1)
+    settings = asdict(RasterSettings.of_grid(grid))
+    _, fast_ms = _rate(lambda i: rasterise(segments, busiest, **settings), reps * 5)
+    _, loop_ms = _rate(lambda i: loop_rasterise(segments, busiest, bins=grid.bins, sigma=grid.sigma,
+                                                min_speed_mps=grid.min_speed_mps), reps, repeats=1)
     print(f"busiest grid tile ({len(segments)} segments): vectorised {fast_ms:.2f} ms, per-segment loop "
           f"{loop_ms:.1f} ms, speed-up x{loop_ms / fast_ms:.0f}")
 
