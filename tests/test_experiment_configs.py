@@ -1,0 +1,37 @@
+"""Every experiment composes with the learned model and with the rule-based baseline in its place.
+
+`python -m trailtr_pl.evaluate model=rule_based experiment=quickstart` is the README's baseline command.
+It once crashed: experiment=quickstart set `model.net.half_turn_ensemble`, a key only the learned network
+has, and `model=rule_based` kept that key for RuleBasedExtractor.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from trailtr_pl.config import CONF_DIR, grid_from_config, instantiate_with_grid
+from trailtr_pl.model.rule_based import RuleBasedExtractor
+from trailtr_pl.model.trailtr import TrailTR
+
+EXPERIMENTS = sorted(path.stem for path in (CONF_DIR / "experiment").glob("*.yaml"))
+
+
+def test_the_experiments_are_found():
+    assert {"quickstart", "table1_generalisation", "table5_augmentation"} <= set(EXPERIMENTS)
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+@pytest.mark.parametrize("app", ["train", "evaluate", "predict"])
+def test_the_rule_based_baseline_replaces_the_experiments_model(compose_cfg, experiment, app):
+    cfg = compose_cfg([f"experiment={experiment}", "model=rule_based"], config_name=app)
+    net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
+    assert isinstance(net, RuleBasedExtractor)
+
+
+@pytest.mark.parametrize("experiment", ["quickstart", "quickstart_long", "quickstart_dr"])
+def test_the_quickstart_network_carries_the_half_turn_ensemble(compose_cfg, experiment):
+    cfg = compose_cfg([f"experiment={experiment}"])
+    net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
+    assert isinstance(net, TrailTR) and net.half_turn_ensemble
+    profile_cfg = compose_cfg(["profile=quick"])
+    assert not instantiate_with_grid(profile_cfg.model.net, grid_from_config(profile_cfg)).half_turn_ensemble
