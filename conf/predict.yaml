@@ -16,7 +16,7 @@ split: test                # which split of the dataset preset holds the trails
 region: null               # "k/n": build region k of n (block columns)
 merge: null                # list of region folders to merge into `out` (no inference)
 stride_fraction: 0.5       # tile stride as a fraction of the tile size
-score_threshold: 0.2         # lines scoring below are not mapped (chosen on the validation town, see README)
+score_threshold: 0.15        # lines scoring below are not mapped (chosen on the validation town for the quickstart model, see README)
 block_m: 240.0             # stitching block side (memory of one stitch)
 batch_size: 8
 trail_chunk_rows: 200000   # trails.parquet is streamed in chunks of this many rows (about 1 KB each in memory)

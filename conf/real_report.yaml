@@ -28,7 +28,7 @@ paths:
   data_root: ${oc.env:TRAILTR_DATA_ROOT,${paths.root_dir}/../shared/data/real}
 map:                       # predict's settings (conf/predict.yaml), the same for both models
   stride_fraction: 0.5
-  score_threshold: 0.2     # predict's default, chosen on the validation town (README, "Whole-area maps")
+  score_threshold: 0.15    # predict's default, chosen on the validation town (README, "Whole-area maps")
   block_m: 240.0
   batch_size: 8
   trail_chunk_rows: 200000
