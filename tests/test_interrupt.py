@@ -51,10 +51,13 @@ def test_ctrl_c_writes_last_ckpt(compose_cfg, tiny_town):
     cfg = compose_cfg(_run(tiny_town, "callbacks.interrupt_checkpoint.every_n_steps=null",
                            "+callbacks.kill._target_=fixtures_interrupt.SignalAtStep", "+callbacks.kill.step=2",
                            f"+callbacks.kill.signum={int(signal.SIGINT)}"))
+    # What SIGINT was before the run: Python's default handler normally, SIG_IGN when pytest itself was
+    # started in the background by a non-interactive shell.
+    before = signal.getsignal(signal.SIGINT)
     with pytest.raises(RunInterrupted) as info:
         train(cfg)
     assert info.value.exit_code == 130 and _step(info.value.checkpoint) >= 2
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers are given back
+    assert signal.getsignal(signal.SIGINT) is before  # handlers are given back
 
 
 def test_periodic_last_ckpt_survives_a_hard_crash(compose_cfg, tiny_town):
