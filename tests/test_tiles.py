@@ -81,3 +81,10 @@ def test_tile_frame_round_trip_and_contains():
     xy = np.random.default_rng(1).uniform(-50, 50, (100, 2))
     np.testing.assert_allclose(tile.tile_to_world(tile.world_to_tile(xy)), xy)
     assert contains(tile, np.array([[10.0, -4.0]])).all()
+
+
+def test_world_corners_are_the_turned_tile_corners():
+    tile = Tile(10.0, -5.0, np.pi / 2, 60.0, 30.0, 0.5)
+    # Turned by 90 degrees: the tile's +x axis points along world +y.
+    np.testing.assert_allclose(tile.world_corners(), [[25.0, -35.0], [25.0, 25.0], [-5.0, 25.0], [-5.0, -35.0]],
+                               atol=1e-9)

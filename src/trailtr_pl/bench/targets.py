@@ -54,8 +54,7 @@ def main(argv: list[str]) -> None:
 
 
 def _world_box(tile: Tile) -> dict[str, float]:
-    w, h = tile.width_m / 2, tile.height_m / 2
-    corners = tile.tile_to_world(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]))
+    corners = tile.world_corners()
     return dict(
         xmin=corners[:, 0].min(), ymin=corners[:, 1].min(), xmax=corners[:, 0].max(), ymax=corners[:, 1].max()
     )

@@ -34,8 +34,7 @@ class SegmentIndex:
         Every segment whose footprint touches the tile is included; with ``pad_m``, also every segment
         passing within ``pad_m`` of it (whatever the widths of the other indexed segments).
         """
-        corners = tile.tile_to_world(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-                                     * np.array([tile.width_m / 2, tile.height_m / 2]))
+        corners = tile.world_corners()
         reach = self.reach + pad_m
         lo = np.floor((corners.min(axis=0) - reach - self.origin) / self.bucket_m).astype(np.int64)
         hi = np.floor((corners.max(axis=0) + reach - self.origin) / self.bucket_m).astype(np.int64)

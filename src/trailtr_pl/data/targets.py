@@ -99,9 +99,7 @@ def tile_targets(
     ``len(points) <= min(max_paths, num_paths_total)``.
     """
     half_w, half_h = tile.width_m / 2, tile.height_m / 2
-    corners = tile.tile_to_world(
-        np.array([[-half_w, -half_h], [half_w, -half_h], [half_w, half_h], [-half_w, half_h]])
-    )
+    corners = tile.world_corners()
     (xmin, ymin), (xmax, ymax) = corners.min(axis=0), corners.max(axis=0)
     near = graph.lanes_in_box(xmin=xmin, ymin=ymin, xmax=xmax, ymax=ymax)
     empty = np.zeros((0, num_points, 2), dtype=np.float32)

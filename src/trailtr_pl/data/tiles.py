@@ -53,6 +53,11 @@ class Tile:
         p = np.asarray(uv, dtype=np.float64)
         return np.stack([c * p[..., 0] - s * p[..., 1] + self.cx, s * p[..., 0] + c * p[..., 1] + self.cy], axis=-1)
 
+    def world_corners(self) -> np.ndarray:
+        """(4, 2) world metres of the tile's corners, counter-clockwise from (-width/2, -height/2)."""
+        w, h = self.width_m / 2, self.height_m / 2
+        return self.tile_to_world(np.array([[-w, -h], [w, -h], [w, h], [-w, h]]))
+
     def normalise(self, uv: np.ndarray) -> np.ndarray:
         """(..., 2) tile-frame metres -> (..., 2) normalised [0, 1] coordinates."""
         p = np.asarray(uv, dtype=np.float64)
