@@ -22,3 +22,19 @@ def test_same_seed_same_metrics_for_0_and_2_workers(compose_cfg, tiny_town):
     assert runs[0]["global_step"] == runs[1]["global_step"] == 3
     assert runs[0]["metrics"] == runs[2]["metrics"]  # the same command twice
     assert runs[0]["metrics"] == runs[1]["metrics"]  # and with loader workers
+
+
+def test_a_seeded_run_starts_from_the_same_weights_whatever_drew_from_the_rng_before(compose_cfg):
+    # `bench learning` evaluates the baseline in-process before it trains; that evaluation draws from the
+    # global RNG, and its curve once came from a model initialised differently from `train`'s (44.1 AP
+    # at step 1,600 against `train`'s 43.3 with the same seed).
+    import torch
+
+    from trailtr_pl.training_setup import build_seeded_run
+
+    cfg = compose_cfg(["experiment=quickstart", "seed=5"])
+    _, first = build_seeded_run(cfg)
+    torch.rand(1000), torch.randn(7)  # what an evaluation's data loader and sampler would draw
+    _, second = build_seeded_run(cfg)
+    state = second.state_dict()
+    assert all(torch.equal(value, state[key]) for key, value in first.state_dict().items())

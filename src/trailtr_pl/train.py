@@ -26,7 +26,7 @@ from trailtr_pl.config import CONF_DIR, grid_from_config, run_config
 from trailtr_pl.errors import RunInterrupted
 from trailtr_pl.interrupt import stop_on_signals, stop_requested
 from trailtr_pl.settings import check_train
-from trailtr_pl.training_setup import build_callbacks, build_loggers, build_module, build_training_datamodule
+from trailtr_pl.training_setup import build_callbacks, build_loggers, build_seeded_run
 
 
 def git_commit() -> str:
@@ -79,10 +79,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
     grid = grid_from_config(cfg)  # before anything is written or read: a bad grid value is one error line
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
-    L.seed_everything(cfg.seed, workers=True)
-
-    datamodule = build_training_datamodule(cfg, grid)
-    module = build_module(cfg, grid)
+    datamodule, module = build_seeded_run(cfg, grid)
     module.run_config = run_config(cfg)
     loggers = build_loggers(cfg)
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=build_callbacks(cfg), logger=loggers or False)

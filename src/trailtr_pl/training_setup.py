@@ -35,6 +35,19 @@ def build_module(cfg: DictConfig, grid: GridSpec | None = None) -> L.LightningMo
                                  criterion=criterion)
 
 
+def build_seeded_run(cfg: DictConfig, grid: GridSpec | None = None) -> tuple[L.LightningDataModule, L.LightningModule]:
+    """Seed everything with ``cfg.seed``, then build the data module and the module, in that order.
+
+    The module's initial weights come from the global RNG, so anything that draws from it beforehand
+    (an evaluation, a data loader's first iterator) would give a different model from the same seed.
+    ``train`` and ``bench learning`` both start their runs here, so the benchmark trains exactly the
+    model that ``train`` trains.
+    """
+    L.seed_everything(cfg.seed, workers=True)
+    grid = grid or grid_from_config(cfg)
+    return build_training_datamodule(cfg, grid), build_module(cfg, grid)
+
+
 def build_callbacks(cfg: DictConfig) -> list[L.Callback]:
     return [instantiate(spec) for spec in (cfg.get("callbacks") or {}).values() if spec is not None]
 

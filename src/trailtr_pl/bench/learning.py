@@ -83,8 +83,7 @@ def main(argv: list[str]) -> None:
     from trailtr_pl.training_setup import (
         build_callbacks,
         build_loggers,
-        build_module,
-        build_training_datamodule,
+        build_seeded_run,
     )
 
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench learning")
@@ -102,14 +101,13 @@ def main(argv: list[str]) -> None:
             cfg.hydra.runtime.output_dir = str(out)
             cfg.paths.output_dir = str(out)
         HydraConfig.instance().set_config(cfg)
-        L.seed_everything(cfg.seed, workers=True)
-        datamodule = build_training_datamodule(cfg)
         baseline = None
         if not args.no_baseline:
             start = time.perf_counter()
             baseline = rule_based_ap(args.experiment, overrides, out / "rule_based")
             print(f"[learning] rule-based baseline: AP {baseline['AP']:.1f} ({time.perf_counter() - start:.0f} s)")
-        module = build_module(cfg)
+        # Seeded after the baseline's evaluation, which draws from the global RNG: the run starts as `train`'s does.
+        datamodule, module = build_seeded_run(cfg)
         module.run_config = run_config(cfg)
         curve = LearningCurve()
         loggers = build_loggers(cfg)
