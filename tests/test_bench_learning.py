@@ -43,3 +43,15 @@ def test_table_has_one_row_per_validation_and_the_baseline():
     assert len(table) == 2 + 2 + 1
     assert table[2].startswith("| 400 | 200 | 390 | 10.0 | 2.0 |")
     assert table[-1].startswith("| rule-based |  |  | 27.9 |")
+
+
+def test_bench_train_without_an_experiment_lets_the_paper_profile_pick_its_model(compose_cfg):
+    # `bench train --experiment quickstart profile=paper` once measured TrailTR-small on the paper grid:
+    # experiment=quickstart selects its own model, which the profile does not replace.
+    from trailtr_pl.bench.train import bench_overrides
+
+    paper = compose_cfg(bench_overrides("none", ["profile=paper", "trainer=cpu"]))
+    assert (paper.model.net.backbone, paper.model.net.d_model, paper.model.net.num_layers) == ("resnet50", 256, 6)
+    assert paper.data.resolution_m == 0.3
+    quick = compose_cfg(bench_overrides("quickstart", []))
+    assert quick.model.net.backbone == "resnet18" and quick.model.net.half_turn_ensemble

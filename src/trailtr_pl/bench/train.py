@@ -3,6 +3,8 @@
 Runs ``--steps`` optimiser steps of a configured model on its dataset with Lightning's SimpleProfiler
 and prints samples per second (forward + backward + optimiser, data included) and the share of the
 step spent waiting for the next batch. Extra arguments are Hydra overrides, e.g. ``model=trailtr``.
+``--experiment none`` composes ``train`` without an experiment, so that ``profile=paper`` alone picks
+the model (``experiment=quickstart`` selects its own model, which a profile does not replace).
 """
 
 from __future__ import annotations
@@ -25,12 +27,12 @@ def main(argv: list[str]) -> None:
     from trailtr_pl.training_setup import build_module, build_training_datamodule
 
     parser = argparse.ArgumentParser(prog="python -m trailtr_pl.bench train")
-    parser.add_argument("--experiment", default="quickstart")
+    parser.add_argument("--experiment", default="quickstart", help="an experiment config, or none")
     parser.add_argument("--steps", type=int, default=40)
     args, overrides = parser.parse_known_args(argv)
 
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        cfg = compose("train", overrides=[f"experiment={args.experiment}", *overrides], return_hydra_config=True)
+        cfg = compose("train", overrides=bench_overrides(args.experiment, overrides), return_hydra_config=True)
     out = tempfile.mkdtemp(prefix="bench-train-")
     with open_dict(cfg):
         cfg.hydra.runtime.output_dir = out
@@ -59,6 +61,11 @@ def main(argv: list[str]) -> None:
               f"of the step; {wall:.0f} s wall including set-up")
     else:
         print(report)
+
+
+def bench_overrides(experiment: str, overrides: list[str]) -> list[str]:
+    """The Hydra overrides of ``train`` that the benchmark composes: the experiment (unless ``none``) first."""
+    return ([] if experiment.lower() in ("none", "null") else [f"experiment={experiment}"]) + list(overrides)
 
 
 def _total(report: str, action: str) -> float | None:
