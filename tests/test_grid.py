@@ -57,7 +57,8 @@ def test_a_bad_grid_value_fails_before_any_data_is_built(compose_cfg, tmp_path):
 
 def test_changing_data_num_points_alone_trains(compose_cfg, tiny_town):
     """The network's m and the ground truth's m are one value: changing it alone still trains."""
-    from trailtr_pl.train import build_module, train
+    from trailtr_pl.train import train
+    from trailtr_pl.training_setup import build_module
 
     overrides = ["model=trailtr_small", "model.net.num_layers=1", "dataset=folder", f"dataset.path={tiny_town}",
                  "++trainer.fast_dev_run=true", "trainer.accelerator=cpu", "logger=none", *SMALL_TILE,
