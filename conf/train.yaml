@@ -40,6 +40,7 @@ grid:
   min_footprint_m: ${data.min_footprint_m}
   speed_scale_mps: ${data.speed_scale_mps}
   num_points: ${data.num_points}     # GT points per line and the network's m: one value, so they cannot disagree
+  trail_interval_s: ${data.trail_interval_s}
 
 # Resume: a checkpoint path, or `last` for the last checkpoint of this run folder.
 ckpt_path: null

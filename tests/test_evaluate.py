@@ -64,3 +64,19 @@ def test_inference_options_override_the_checkpoints_and_are_recorded(compose_cfg
     evaluate(cfg)
     record = json.loads((Path(cfg.paths.output_dir) / "metrics.json").read_text())
     assert record["inference"] == {"ridge_search_m": 1.5}
+
+
+def test_trail_thinning_overrides_the_checkpoints_grid(compose_cfg, tiny_town, checkpoint):
+    from trailtr_pl.checkpoint import load_trained
+    from trailtr_pl.errors import ConfigError
+
+    _, grid, model_id = load_trained(checkpoint, {"trail_interval_s": 0.5})
+    assert grid.trail_interval_s == 0.5 and grid.bins == 4 and "trail_interval_s" in model_id
+    assert load_trained(checkpoint)[1].trail_interval_s is None  # trained without thinning
+    with pytest.raises(ConfigError, match=r"inference\.trail_interval_s=-1: expected a finite number > 0\.0"):
+        load_trained(checkpoint, {"trail_interval_s": -1})
+    cfg = compose_cfg([f"ckpt={checkpoint}", "dataset=folder", f"dataset.path={tiny_town}", "max_tiles=2",
+                       "+inference.trail_interval_s=0.5", *SMALL_TILE], config_name="evaluate")
+    evaluate(cfg)
+    record = json.loads((Path(cfg.paths.output_dir) / "metrics.json").read_text())
+    assert record["grid"]["trail_interval_s"] == 0.5 and record["inference"] == {"trail_interval_s": 0.5}

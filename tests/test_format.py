@@ -19,6 +19,7 @@ from trailtr_pl.format import (
     TrailFormatError,
     check_successor_gaps,
     derive_motion,
+    thin_trails,
     find_datasets,
     make_trails,
     read_dataset,
@@ -200,6 +201,43 @@ def test_derive_motion_matches_loop_reference() -> None:
     np.testing.assert_allclose(derived["yaw"], yaw, rtol=0, atol=1e-12)
     np.testing.assert_allclose(derived["speed"], speed, rtol=0, atol=1e-12)
     assert derived.loc[single, ["yaw", "speed"]].isna().all().all()
+
+
+def reference_thinning(frame: pd.DataFrame, interval_s: float) -> list[int]:
+    """Row numbers kept by thin_trails, one trail and one row at a time."""
+    kept = []
+    for _, rows in frame.groupby("trail_id", sort=False):
+        t0, last_window = rows["t"].iloc[0], None
+        for row, t in zip(rows.index, rows["t"], strict=True):
+            window = math.floor(round((t - t0) / interval_s, 6))
+            if window != last_window:
+                kept.append(row)
+                last_window = window
+    return kept
+
+
+def test_thin_trails_matches_loop_reference() -> None:
+    rng = np.random.default_rng(1)
+    sizes = [30, 1, 17, 44, 5]
+    ids = np.repeat([f"r{k}" for k in range(len(sizes))], sizes)
+    # Irregular sampling with gaps and exact 0.1 s steps (whose multiples hit window edges up to rounding).
+    steps = np.where(rng.random(len(ids)) < 0.5, 0.1, rng.uniform(0.02, 0.9, len(ids)))
+    t = np.concatenate([np.cumsum(steps[ids == f"r{k}"]) + 10 * k for k in range(len(sizes))])
+    frame = make_trails(trail_id=ids, t=t, x=rng.normal(0, 5, len(ids)), y=rng.normal(0, 5, len(ids)), width=2.0)
+    for interval in (0.25, 0.5, 1.3):
+        thinned = thin_trails(frame, interval)
+        expected = frame.loc[reference_thinning(frame, interval)].reset_index(drop=True)
+        pd.testing.assert_frame_equal(thinned, expected)
+        assert set(thinned["trail_id"]) == set(frame["trail_id"])  # every trail keeps its first row
+
+
+def test_thin_trails_keeps_every_fifth_row_of_10_hz_and_all_of_2_hz() -> None:
+    ten_hz = make_trails(trail_id="a", t=np.arange(50) * 0.1, x=np.arange(50.0), y=0.0, width=2.0)
+    assert thin_trails(ten_hz, 0.5)["t"].round(6).tolist() == [0.5 * k for k in range(10)]
+    two_hz = make_trails(trail_id="b", t=np.arange(20) * 0.5, x=np.arange(20.0), y=0.0, width=2.0)
+    pd.testing.assert_frame_equal(thin_trails(two_hz, 0.5), two_hz)
+    with pytest.raises(ValueError, match=r"interval_s=0: expected a finite number of seconds > 0"):
+        thin_trails(two_hz, 0)
 
 
 def test_derive_motion_heading_conventions() -> None:

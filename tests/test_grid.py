@@ -29,6 +29,7 @@ def test_paper_grid_and_its_derived_values():
     ({"normalise": "sqrt"}, r"normalise='sqrt': expected one of none, log1p"),
     ({"speed_scale_mps": 0.0}, r"speed_scale_mps=0.0: expected a finite number > 0.0"),
     ({"speed_channel": "yes"}, r"speed_channel='yes': expected true or false"),
+    ({"trail_interval_s": 0}, r"trail_interval_s=0: expected a finite number > 0.0 or null"),
 ])
 def test_bad_values_are_refused_with_the_field_named(changes, message):
     with pytest.raises(ConfigError, match=message):

@@ -112,6 +112,19 @@ def test_streamed_map_is_byte_identical_to_the_in_memory_map(blocked, tmp_path: 
     assert (tmp_path / "a" / "lanes.geojson").read_bytes() == (tmp_path / "b" / "lanes.geojson").read_bytes()
 
 
+def test_thinned_trails_bucket_like_the_whole_table_and_keep_the_targets(tmp_path: Path) -> None:
+    folder = _town(tmp_path)  # sampled every 0.1 s
+    tiling = MapTiling(width_m=60.0, height_m=30.0, resolution_m=0.3, block_m=60.0)
+    blocks = bucket_segments(folder / "trails.parquet", tmp_path / "segments", block_m=tiling.block_m,
+                             rows_per_chunk=250, trail_interval_s=0.5, progress=False)
+    dataset = read_dataset(folder)
+    thinned, recorded = prepare_trails(dataset, trail_interval_s=0.5), prepare_trails(dataset)
+    assert blocks.segments == len(thinned.segments) < len(recorded.segments) / 4
+    assert blocks.tile_hashes(tiling) == plan_hashes(thinned.segments, thinned.index, tiling)
+    # Thinning changes what is drawn, not which lanes the trails support.
+    assert [lane.id for lane in thinned.graph.lanes] == [lane.id for lane in recorded.graph.lanes]
+
+
 def test_neighbourhood_radius_covers_long_segments(blocked) -> None:
     _, tiling, blocks, _ = blocked
     assert blocks.radius(tiling) >= 1

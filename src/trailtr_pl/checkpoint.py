@@ -74,6 +74,10 @@ def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[
 # with other values than it was trained with (``evaluate +inference.ridge_search_m=1.0``).
 INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m", "ridge_rescore", "half_turn_ensemble",
                      "half_turn_pair_m")
+# GridSpec fields that only change how the input trails are read, not the grid's shape or meaning, so
+# they too may differ at inference: ``+inference.trail_interval_s=0.5`` thins a 10 Hz recording to the
+# simulation's sampling for a checkpoint trained before the setting existed.
+INFERENCE_GRID_OPTIONS = ("trail_interval_s",)
 
 
 def inference_overrides(cfg: Any) -> dict[str, Any]:
@@ -110,16 +114,22 @@ def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) 
     """The trained network in eval mode, and the run config it was trained with (``checkpoint_grid`` of it
     is the network's GridSpec, also for checkpoints written before the GridSpec existed).
 
-    ``inference`` overrides post-processing arguments (keys of ``INFERENCE_OPTIONS``; null switches one off);
-    the returned config records the values the network now runs with.
+    ``inference`` overrides post-processing arguments (keys of ``INFERENCE_OPTIONS``; null switches one off)
+    and the grid's ``INFERENCE_GRID_OPTIONS``; the returned config records the values the network now runs with.
     """
     from trailtr_pl.config import instantiate_with_grid
 
     config, checkpoint = load_checkpoint_config(ckpt_path)
     for key, value in (inference or {}).items():
+        if key in INFERENCE_GRID_OPTIONS:
+            GridSpec.from_mapping({key: value}, keys={key: f"inference.{key}"})  # a bad value names inference.<key>
+            # Older checkpoints have no grid node: their GridSpec is read from the data keys.
+            node = config["grid"] if isinstance(config.get("grid"), dict) else config.setdefault("data", {})
+            node[key] = value
+            continue
         if key not in INFERENCE_OPTIONS:
             raise CheckpointError(f"inference.{key}: not an inference-time option; choose from "
-                                  f"{', '.join(INFERENCE_OPTIONS)}")
+                                  f"{', '.join(INFERENCE_OPTIONS + INFERENCE_GRID_OPTIONS)}")
         if config["model"]["net"].get("_target_", "").rsplit(".", 1)[-1] != "TrailTR":
             raise CheckpointError(f"inference.{key}: the checkpoint's network "
                                   f"{config['model']['net'].get('_target_')} has no post-processing options")

@@ -68,6 +68,9 @@ class GridSpec:
         min_footprint_m: footprint width floor; None: one cell.
         speed_scale_mps: the speed channel is mean speed / this (1: m/s).
         num_points: points per centerline, m (ground truth and network alike).
+        trail_interval_s: trails are thinned to one point per this many seconds before they are drawn
+            (``format.thin_trails``), so recordings sampled finer than the training data paint the same
+            counts; None: drawn as recorded. The GT support filter always sees the recorded trails.
     """
 
     tile_width_m: float = 60.0
@@ -81,6 +84,7 @@ class GridSpec:
     min_footprint_m: float | None = None
     speed_scale_mps: float = 1.0
     num_points: int = 20
+    trail_interval_s: float | None = None
 
     def __post_init__(self) -> None:
         # In the order the settings checks of the entry points named them before (the first bad one is reported).
@@ -95,10 +99,12 @@ class GridSpec:
         _number("min_speed_mps", self.min_speed_mps, 0.0, strict=False)
         _number("min_footprint_m", self.min_footprint_m, 0.0, strict=True, allow_none=True)
         _integer("num_points", self.num_points, 2)
+        _number("trail_interval_s", self.trail_interval_s, 0.0, strict=True, allow_none=True)
         for name in ("tile_width_m", "tile_height_m", "resolution_m", "sigma", "min_speed_mps", "speed_scale_mps"):
             object.__setattr__(self, name, float(getattr(self, name)))
-        if self.min_footprint_m is not None:
-            object.__setattr__(self, "min_footprint_m", float(self.min_footprint_m))
+        for name in ("min_footprint_m", "trail_interval_s"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, float(getattr(self, name)))
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -146,6 +146,7 @@ def _predict_rank(fabric: Any, config: dict[str, Any]) -> list[dict[str, Any]]:
         for k, folder in enumerate(folders):
             bucket_segments(Path(folder) / "trails.parquet", work / f"segments-{k}",
                             block_m=model.settings.tiling.block_m, min_speed_mps=model.grid.min_speed_mps,
+                            trail_interval_s=model.grid.trail_interval_s,
                             rows_per_chunk=int(cfg.trail_chunk_rows), progress=progress).save()
     fabric.barrier()
     if rank != 0:

@@ -163,7 +163,8 @@ class TrailDataModule(L.LightningDataModule):
             for folder in folders:
                 if folder not in self._prepared:
                     self._prepared[folder] = prepare_trails(read_dataset(folder), min_speed_mps=self.grid.min_speed_mps,
-                                                            targets=self.targets)
+                                                            targets=self.targets,
+                                                            trail_interval_s=self.grid.trail_interval_s)
                 sources.append(self._prepared[folder])
                 weights.append(weight / len(folders) if self.train_weights else 1.0)
         return sources, weights

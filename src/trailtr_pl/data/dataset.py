@@ -38,6 +38,7 @@ from trailtr_pl.data.randomise import (
 )
 from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
+from trailtr_pl.format.motion import thin_trails
 from trailtr_pl.data.tiles import SamplingArea, Tile, grid_tiles, points_bounds, sample_tile
 from trailtr_pl.grid import GridSpec
 
@@ -85,13 +86,16 @@ class PreparedTrails:
 
 def prepare_trails(dataset: TrailDataset, *, min_speed_mps: float = 1.0, targets: TargetSettings = TargetSettings(),
                    max_segment_m: float = 50.0, area_cell_m: float = 5.0, lane_margin_m: float = 5.0,
-                   bucket_m: float = 20.0) -> PreparedTrails:
+                   bucket_m: float = 20.0, trail_interval_s: float | None = None) -> PreparedTrails:
     """Precompute what every tile of ``dataset`` needs (see the module docstring).
 
     Segments slower than ``min_speed_mps`` are dropped here, as ``rasterise`` would skip them on every
-    tile; segments longer than ``max_segment_m`` are tracking gaps.
+    tile; segments longer than ``max_segment_m`` are tracking gaps. With ``trail_interval_s`` the segments
+    join the rows that ``thin_trails`` keeps (``GridSpec.trail_interval_s``); the lanes' trail support is
+    measured on every recorded row either way, so thinning changes the input, never the targets.
     """
-    segments, _ = segments_from_trails(dataset.trails, min_speed_mps=min_speed_mps, max_length_m=max_segment_m)
+    drawn = dataset.trails if trail_interval_s is None else thin_trails(dataset.trails, trail_interval_s)
+    segments, _ = segments_from_trails(drawn, min_speed_mps=min_speed_mps, max_length_m=max_segment_m)
     if len(segments) == 0:
         raise ValueError(f"{dataset.meta.name}: no moving trail segments")
     midpoints = (segments.start + segments.end) / 2

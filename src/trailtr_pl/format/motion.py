@@ -1,4 +1,5 @@
-"""Filling unknown heading and speed from consecutive positions of each trail."""
+"""Filling unknown heading and speed from consecutive positions of each trail, and thinning trails to a
+coarser sampling interval."""
 
 from __future__ import annotations
 
@@ -46,3 +47,28 @@ def derive_motion(trails: pd.DataFrame) -> pd.DataFrame:
 def wrap_angle(angle: np.ndarray) -> np.ndarray:
     """Wrap radians to (-pi, pi]."""
     return np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2 * np.pi)
+
+
+def thin_trails(trails: pd.DataFrame, interval_s: float) -> pd.DataFrame:
+    """Keep one row per ``interval_s`` of each trail of a canonical, sorted trails frame.
+
+    Time from a trail's first row is cut into windows [k * interval_s, (k + 1) * interval_s), and the first
+    row in each window is kept, so a 10 Hz recording thinned to 0.5 s keeps every fifth row and a recording
+    already that coarse keeps every row. Why: a trail adds one count per segment to every cell that the
+    segment's footprint covers, so the same drive recorded at 10 Hz paints several times the counts of the
+    simulation's 0.5 s sampling wherever it is slow; thinning makes a recording look sampled like the
+    training data. Kept rows keep their columns (recorded or derived ``yaw``/``speed`` included).
+    """
+    if not (np.isfinite(interval_s) and interval_s > 0):
+        raise ValueError(f"interval_s={interval_s!r}: expected a finite number of seconds > 0")
+    if len(trails) == 0:
+        return trails.copy()
+    ids = trails["trail_id"].to_numpy(dtype=object)
+    t = trails["t"].to_numpy(dtype=np.float64)
+    starts = np.r_[True, ids[1:] != ids[:-1]]
+    first_row = np.maximum.accumulate(np.where(starts, np.arange(len(trails)), 0))
+    # The small slack keeps a row that lands on a window edge up to float rounding (0.1 * 5 != 0.5)
+    # in the window it starts.
+    window = np.floor((t - t[first_row]) / interval_s + 1e-6).astype(np.int64)
+    keep = starts | np.r_[True, window[1:] != window[:-1]]
+    return trails.loc[keep].reset_index(drop=True)

@@ -80,6 +80,7 @@ def build_maps(model: MapModel, plan: list[tuple[Path, Path, Path | None]], *, t
         with scratch_directory(out.parent, f".{out.name}.segments-") as scratch:
             blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=model.settings.tiling.block_m,
                                      min_speed_mps=model.grid.min_speed_mps,
+                                     trail_interval_s=model.grid.trail_interval_s,
                                      rows_per_chunk=trail_chunk_rows, progress=model.progress)
             summary = build_folder(model, blocks, out, update, region)
         print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")

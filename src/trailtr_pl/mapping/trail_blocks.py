@@ -26,7 +26,7 @@ import numpy as np
 
 from trailtr_pl.data.raster import Segments, segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
-from trailtr_pl.format import derive_motion, iter_trails
+from trailtr_pl.format import derive_motion, iter_trails, thin_trails
 from trailtr_pl.mapping.tiling import (
     HASH_PAD_M,
     Block,
@@ -164,11 +164,11 @@ class TrailBlocks:
 
 def bucket_segments(trails_path: str | Path, folder: str | Path, *, block_m: float, min_speed_mps: float = 1.0,
                     max_segment_m: float = 50.0, rows_per_chunk: int = 1_000_000,
-                    progress: bool = True) -> TrailBlocks:
+                    trail_interval_s: float | None = None, progress: bool = True) -> TrailBlocks:
     """Stream ``trails_path`` into per-block segment parts under ``folder`` (created; caller removes it).
 
-    Segments are those of ``prepare_trails``: motion derived per trail, slower than ``min_speed_mps``
-    or longer than ``max_segment_m`` dropped.
+    Segments are those of ``prepare_trails``: motion derived per trail, trails thinned to
+    ``trail_interval_s`` when given, slower than ``min_speed_mps`` or longer than ``max_segment_m`` dropped.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -177,8 +177,10 @@ def bucket_segments(trails_path: str | Path, folder: str | Path, *, block_m: flo
     order_offset, rows, max_length, max_width = 0, 0, 0.0, 0.0
     for chunk_number, chunk in enumerate(iter_trails(trails_path, rows_per_chunk=rows_per_chunk)):
         rows += len(chunk)
-        segments, _ = segments_from_trails(derive_motion(chunk), min_speed_mps=min_speed_mps,
-                                           max_length_m=max_segment_m)
+        moving = derive_motion(chunk)
+        if trail_interval_s is not None:  # chunks hold whole trails, so thinning a chunk thins its trails
+            moving = thin_trails(moving, trail_interval_s)
+        segments, _ = segments_from_trails(moving, min_speed_mps=min_speed_mps, max_length_m=max_segment_m)
         order = order_offset + np.arange(len(segments), dtype=np.int64)
         order_offset += len(segments)
         if progress:
