@@ -121,7 +121,8 @@ def test_thinned_trails_bucket_like_the_whole_table_and_keep_the_targets(tmp_pat
     thinned, recorded = prepare_trails(dataset, trail_interval_s=0.5), prepare_trails(dataset)
     assert blocks.segments == len(thinned.segments) < len(recorded.segments) / 4
     assert blocks.tile_hashes(tiling) == plan_hashes(thinned.segments, thinned.index, tiling)
-    # Thinning changes what is drawn, not which lanes the trails support.
+    # Thinning changes what is drawn, not which tiles there are or which lanes the trails support.
+    np.testing.assert_array_equal(thinned.trail_points, recorded.trail_points)
     assert [lane.id for lane in thinned.graph.lanes] == [lane.id for lane in recorded.graph.lanes]
 
 

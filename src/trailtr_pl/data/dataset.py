@@ -71,11 +71,13 @@ class PreparedTrails:
     area: SamplingArea  # where augmented tile centres fall
     graph: Any  # targets.LaneGraph of the supported lanes, or None without lanes
     _vertices: TrailVertices | None = field(default=None, repr=False, compare=False)
+    # Thinned trails: the recorded segments' start points, so thinning keeps the fixed tiling's tiles.
+    recorded_points: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def trail_points(self) -> np.ndarray:
-        """(S, 2) start points of the moving segments, the occupancy of the fixed tiling."""
-        return self.segments.start
+        """(S, 2) start points of the moving recorded segments, the occupancy of the fixed tiling."""
+        return self.segments.start if self.recorded_points is None else self.recorded_points
 
     def vertices(self) -> TrailVertices:
         """The segments' shared points (``randomise.trail_vertices``), computed on first use."""
@@ -91,14 +93,20 @@ def prepare_trails(dataset: TrailDataset, *, min_speed_mps: float = 1.0, targets
 
     Segments slower than ``min_speed_mps`` are dropped here, as ``rasterise`` would skip them on every
     tile; segments longer than ``max_segment_m`` are tracking gaps. With ``trail_interval_s`` the segments
-    join the rows that ``thin_trails`` keeps (``GridSpec.trail_interval_s``); the lanes' trail support is
-    measured on every recorded row either way, so thinning changes the input, never the targets.
+    join the rows that ``thin_trails`` keeps (``GridSpec.trail_interval_s``); the lanes' trail support, the
+    fixed tiling's occupancy and the augmentation area come from every recorded row either way, so thinning
+    changes what is drawn, never which tiles and targets there are.
     """
-    drawn = dataset.trails if trail_interval_s is None else thin_trails(dataset.trails, trail_interval_s)
-    segments, _ = segments_from_trails(drawn, min_speed_mps=min_speed_mps, max_length_m=max_segment_m)
+    segments, _ = segments_from_trails(dataset.trails, min_speed_mps=min_speed_mps, max_length_m=max_segment_m)
     if len(segments) == 0:
         raise ValueError(f"{dataset.meta.name}: no moving trail segments")
+    # Where tiles are, and where augmented centres fall, is the recording's, thinned or not.
     midpoints = (segments.start + segments.end) / 2
+    recorded_points = None
+    if trail_interval_s is not None:
+        recorded_points = segments.start
+        segments, _ = segments_from_trails(thin_trails(dataset.trails, trail_interval_s), min_speed_mps=min_speed_mps,
+                                           max_length_m=max_segment_m)
     graph, lane_xy = None, None
     if dataset.lanes is not None:
         from trailtr_pl.data.support import filter_supported_lanes
@@ -114,7 +122,7 @@ def prepare_trails(dataset: TrailDataset, *, min_speed_mps: float = 1.0, targets
             lane_xy = sample_polylines([lane.points for lane in kept], area_cell_m / 2).xy
     area = SamplingArea.from_points(midpoints, lane_xy, cell_m=area_cell_m, lane_margin_m=lane_margin_m)
     return PreparedTrails(dataset.meta.name, bool(dataset.meta.lefthand), segments,
-                          SegmentIndex(segments, bucket_m), area, graph)
+                          SegmentIndex(segments, bucket_m), area, graph, recorded_points=recorded_points)
 
 
 def sample_seed(*keys: int) -> int:
