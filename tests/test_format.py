@@ -19,13 +19,13 @@ from trailtr_pl.format import (
     TrailFormatError,
     check_successor_gaps,
     derive_motion,
-    thin_trails,
     find_datasets,
     make_trails,
     read_dataset,
     read_lanes,
     read_meta,
     read_trails,
+    thin_trails,
     write_dataset,
 )
 

@@ -38,8 +38,8 @@ from trailtr_pl.data.randomise import (
 )
 from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
-from trailtr_pl.format.motion import thin_trails
 from trailtr_pl.data.tiles import SamplingArea, Tile, grid_tiles, points_bounds, sample_tile
+from trailtr_pl.format.motion import thin_trails
 from trailtr_pl.grid import GridSpec
 
 if TYPE_CHECKING:
