@@ -92,6 +92,9 @@ def test_network_specs_parse_crop_and_random_options():
     assert osm == OsmNetwork(name="berlin", crop=(1.0, 2.0, 3.0, 4.0))
     rand = network_from_dict({"kind": "random", "iterations": 20})
     assert isinstance(rand, RandomNetwork) and "--rand.iterations" in rand.netgenerate_args()
+    assert rand.road_types == "town" and network_from_dict({"kind": "random", "road_types": "wide"}).road_types == "wide"
+    with pytest.raises(ValueError, match=r"network: road_types 'huge' is not one of \['town', 'wide'\]"):
+        network_from_dict({"kind": "random", "road_types": "huge"})
 
 
 def test_vehicle_mix_has_realistic_sizes_and_is_seeded():

@@ -132,6 +132,20 @@ def test_left_hand_town_drives_on_the_left(right_town, left_town):
     assert share_with_oncoming_traffic_on_the_right(right_town) < 0.1
 
 
+def test_wide_road_types_add_four_and_five_lane_roads(tmp_path):
+    import sumolib
+
+    from trailtr_pl.sim.networks import RandomNetwork
+
+    def lanes_per_edge(road_types: str) -> set[int]:
+        net_file = build_network(RandomNetwork(iterations=30, road_types=road_types),
+                                 out_file=tmp_path / f"{road_types}.net.xml", lefthand=False, seed=1, what="test")
+        return {edge.getLaneNumber() for edge in sumolib.net.readNet(str(net_file)).getEdges()}
+
+    assert max(lanes_per_edge("town")) == 3
+    assert {4, 5} <= lanes_per_edge("wide") and min(lanes_per_edge("wide")) == 1
+
+
 def test_only_passenger_lanes_are_kept(tmp_path):
     import sumolib
 
