@@ -16,9 +16,9 @@ from trailtr_pl.sources.combined import CombinedSource
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original", "sim_organic_lefthand",
-           "sim_osm", "sim_osm_original")
+           "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
-COMBINED = ("sim_mixed",)
+COMBINED = ("sim_mixed", "sim_organic_plus_wide")
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_preset_builds_sources_for_all_splits(presets, name):
         assert source.towns
 
 
-@pytest.mark.parametrize("name", ["sim_grid", "sim_organic", "sim_osm"])
+@pytest.mark.parametrize("name", ["sim_grid", "sim_organic", "sim_organic_wide", "sim_osm"])
 def test_disjoint_presets_use_different_networks_per_split(presets, name):
     built = sources(presets[name])
     networks = {split: {(t.network, t.network_seed) for t in s.towns} for split, s in built.items()}
@@ -92,6 +92,21 @@ def test_mixed_preset_adds_real_street_towns_to_the_organic_training_towns(prese
         {k: v for k, v in specs["generated"].items() if k != "towns"}
     assert real.sensor.name == "camera_lidar"
     assert len({t.name for t in generated.towns + real.towns}) == len(generated.towns) + len(real.towns)
+
+
+def test_wide_presets_train_on_wide_roads_and_validate_as_sim_organic(presets):
+    organic, wide = sources(presets["sim_organic"]), sources(presets["sim_organic_wide"])
+    assert all(town.network.road_types == "wide" for town in wide["train"].towns)
+    # The same network seeds and growth settings as sim_organic's training towns, only the road types differ.
+    assert [(t.network_seed, t.network.iterations) for t in wide["train"].towns] == \
+        [(t.network_seed, t.network.iterations) for t in organic["train"].towns]
+    both = sources(presets["sim_organic_plus_wide"])
+    assert isinstance(both["train"], CombinedSource)
+    assert both["train"].sources["town"].towns == organic["train"].towns
+    assert both["train"].sources["wide"].towns == wide["train"].towns
+    for preset in ("sim_organic_wide", "sim_organic_plus_wide"):
+        for split in ("val", "test"):
+            assert presets[preset]["splits"][split] == presets["sim_organic"]["splits"][split]
 
 
 def test_mixed_preset_splits_are_disjoint(presets):
