@@ -39,7 +39,7 @@ from trailtr_pl.data.randomise import (
 from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
 from trailtr_pl.data.tiles import SamplingArea, Tile, grid_tiles, points_bounds, sample_tile
-from trailtr_pl.format.motion import thin_trails
+from trailtr_pl.format import thin_trails
 from trailtr_pl.grid import GridSpec
 
 if TYPE_CHECKING:
@@ -70,14 +70,9 @@ class PreparedTrails:
     index: SegmentIndex
     area: SamplingArea  # where augmented tile centres fall
     graph: Any  # targets.LaneGraph of the supported lanes, or None without lanes
+    # (S, 2) start points of the moving recorded segments (thinned or not), the occupancy of the fixed tiling.
+    trail_points: np.ndarray = field(repr=False, compare=False)
     _vertices: TrailVertices | None = field(default=None, repr=False, compare=False)
-    # Thinned trails: the recorded segments' start points, so thinning keeps the fixed tiling's tiles.
-    recorded_points: np.ndarray | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def trail_points(self) -> np.ndarray:
-        """(S, 2) start points of the moving recorded segments, the occupancy of the fixed tiling."""
-        return self.segments.start if self.recorded_points is None else self.recorded_points
 
     def vertices(self) -> TrailVertices:
         """The segments' shared points (``randomise.trail_vertices``), computed on first use."""
@@ -101,10 +96,8 @@ def prepare_trails(dataset: TrailDataset, *, min_speed_mps: float = 1.0, targets
     if len(segments) == 0:
         raise ValueError(f"{dataset.meta.name}: no moving trail segments")
     # Where tiles are, and where augmented centres fall, is the recording's, thinned or not.
-    midpoints = (segments.start + segments.end) / 2
-    recorded_points = None
+    midpoints, trail_points = (segments.start + segments.end) / 2, segments.start
     if trail_interval_s is not None:
-        recorded_points = segments.start
         segments, _ = segments_from_trails(thin_trails(dataset.trails, trail_interval_s), min_speed_mps=min_speed_mps,
                                            max_length_m=max_segment_m)
     graph, lane_xy = None, None
@@ -122,7 +115,7 @@ def prepare_trails(dataset: TrailDataset, *, min_speed_mps: float = 1.0, targets
             lane_xy = sample_polylines([lane.points for lane in kept], area_cell_m / 2).xy
     area = SamplingArea.from_points(midpoints, lane_xy, cell_m=area_cell_m, lane_margin_m=lane_margin_m)
     return PreparedTrails(dataset.meta.name, bool(dataset.meta.lefthand), segments,
-                          SegmentIndex(segments, bucket_m), area, graph, recorded_points=recorded_points)
+                          SegmentIndex(segments, bucket_m), area, graph, trail_points)
 
 
 def sample_seed(*keys: int) -> int:

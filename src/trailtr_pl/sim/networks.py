@@ -3,8 +3,8 @@
 Every network kind is a frozen dataclass; ``network_from_dict`` builds one from a config dict and
 ``build_network`` writes the SUMO ``.net.xml``. All networks get turnarounds only at dead ends, and
 generated ones draw a road type per edge from ``assets/lane_types.typ.xml`` (1 to 3 lanes, 2.8 to 3.75 m),
-or, for a random network with ``road_types: wide``, from ``assets/lane_types_wide.typ.xml`` (the same
-plus 4- and 5-lane roads).
+and, for a random network with ``road_types: wide``, also from ``assets/lane_types_wide.typ.xml``
+(4- and 5-lane roads).
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from trailtr_pl.sim.osm import OSM_AREAS, available_osm_networks, build_osm_netw
 from trailtr_pl.sim.sumo_run import run_sumo, sumo_binary
 
 TRAFFIC_LIGHT_MODES = ("guess", "all", "none")
-# Road type files (package data) that generated networks draw each edge's type from.
-ROAD_TYPE_FILES = {"town": "lane_types.typ.xml", "wide": "lane_types_wide.typ.xml"}
+# Road type files (package data) that generated networks draw each edge's type from, read in this order.
+ROAD_TYPE_FILES = {"town": ("lane_types.typ.xml",), "wide": ("lane_types.typ.xml", "lane_types_wide.typ.xml")}
 
 
 @dataclass(frozen=True)
@@ -141,9 +141,9 @@ def network_from_dict(spec: dict[str, Any], *, where: str = "network") -> Networ
     return network
 
 
-def lane_types_file(road_types: str = "town") -> Path:
-    """The road type file of ``road_types`` (a key of ROAD_TYPE_FILES), shipped as package data."""
-    return Path(str(resources.files("trailtr_pl.sim") / "assets" / ROAD_TYPE_FILES[road_types]))
+def lane_types_files(road_types: str = "town") -> list[Path]:
+    """The road type files of ``road_types`` (a key of ROAD_TYPE_FILES), shipped as package data."""
+    return [Path(str(resources.files("trailtr_pl.sim") / "assets" / name)) for name in ROAD_TYPE_FILES[road_types]]
 
 
 def build_network(network: NetworkSpec, *, out_file: Path, lefthand: bool, seed: int, what: str) -> Path:
@@ -155,8 +155,8 @@ def build_network(network: NetworkSpec, *, out_file: Path, lefthand: bool, seed:
     if isinstance(network, OsmNetwork):
         return build_osm_network(network.name, crop=network.crop, out_file=out_file, common_args=common, what=what)
     tls = {"guess": ["--tls.guess"], "all": ["--default.junctions.type", "traffic_light"], "none": []}
-    types = lane_types_file(getattr(network, "road_types", "town"))
-    args = network.netgenerate_args() + ["--type-files", str(types), "--random-type"]
+    types = ",".join(str(path) for path in lane_types_files(getattr(network, "road_types", "town")))
+    args = network.netgenerate_args() + ["--type-files", types, "--random-type"]
     args += tls[network.traffic_lights] + common + ["--output-file", str(out_file)]
     run_sumo(sumo_binary("netgenerate"), args, cwd=out_file.parent, what=what)
     return out_file
