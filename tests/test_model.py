@@ -220,6 +220,23 @@ def test_postprocessing_keeps_the_decoders_own_output_for_the_loss():
     assert (out["pred_logits"] <= raw["pred_logits"] + 1e-5).all()  # rescoring only lowers scores
 
 
+def test_shape_and_tile_rescoring_run_after_nms_on_the_kept_lines():
+    torch.manual_seed(0)
+    plain = tiny(nms_distance_m=1.0).eval()
+    rescored = tiny(nms_distance_m=1.0, spacing_penalty=1.0, tile_score_power=1.0).eval()
+    rescored.load_state_dict(plain.state_dict())
+    grid = torch.rand(2, 3, H, W)
+    with torch.no_grad():
+        before, after = plain(grid), rescored(grid)
+    assert torch.equal(after["valid"], before["valid"])  # NMS saw the network's own scores
+    assert torch.equal(after["raw"]["pred_logits"], before["pred_logits"])
+    scores = after["pred_logits"].squeeze(-1).sigmoid()
+    top = torch.where(after["valid"], scores, torch.zeros_like(scores)).amax(-1)
+    assert torch.allclose(top, torch.ones(2), atol=1e-4)  # power 1: every tile's best kept line scores 1
+    with pytest.raises(ValueError, match="tile_score_power"):
+        tiny(tile_score_power=2.0)
+
+
 def test_half_turn_ensemble_fuses_both_views_and_keeps_the_first_for_the_loss():
     torch.manual_seed(0)
     grid_spec = GridSpec(bins=4, speed_channel=True, num_points=M)
@@ -260,6 +277,8 @@ def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switch
     assert paper.model.net.ridge_search_m is None and paper.model.net.support_scale is None
     assert quick.model.net.ridge_search_m == 2.0 and quick.model.net.ridge_rescore is True
     assert paper.model.net.ridge_rescore is False
+    assert paper.model.net.spacing_penalty is None and paper.model.net.tile_score_power is None
+    assert quick.model.net.spacing_penalty == 1.0 and quick.model.net.tile_score_power == 0.5
     assert paper.model.criterion.quality_scale_m is None and paper.model.criterion.one2many_max_fill is None
     assert list(paper.model.net.out_levels) == [3, 4, 5] and paper.model.net.num_sampling_points == 4
     assert paper.model.net.grid.num_points == paper.data.num_points == 20

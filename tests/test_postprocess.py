@@ -1,10 +1,19 @@
-"""Chamfer NMS of one tile's lines, against a plain loop over the definition."""
+"""Post-processing of predicted lines (Chamfer NMS, trail support, ridge snapping, spacing and tile
+rescoring), against plain loops over their definitions."""
 
 from __future__ import annotations
 
+import pytest
 import torch
 
-from trailtr_pl.model.postprocess import chamfer_nms, densify, pairwise_chamfer
+from trailtr_pl.model.postprocess import (
+    chamfer_nms,
+    densify,
+    normalise_by_tile_max,
+    pairwise_chamfer,
+    rescore_spacing,
+    spacing_unevenness,
+)
 
 
 def line(y: float, x0: float = -10.0, x1: float = 10.0, m: int = 20) -> torch.Tensor:
@@ -188,3 +197,38 @@ def test_heading_bins_equal_the_rasterisers_yaw_bins():
         expected = yaw_bins(angles, bins)
         got = heading_bins(torch.tensor(angles, dtype=torch.float64), bins).numpy()
         assert (got == expected).all(), bins
+
+
+def reference_unevenness(line_m: torch.Tensor) -> float:
+    lengths = [float((line_m[i + 1] - line_m[i]).norm()) for i in range(len(line_m) - 1)]
+    mean = sum(lengths) / len(lengths)
+    spread = (sum((x - mean) ** 2 for x in lengths) / len(lengths)) ** 0.5
+    return spread / mean
+
+
+def test_spacing_unevenness_matches_the_definition_and_is_zero_for_even_lines():
+    torch.manual_seed(0)
+    lines = torch.randn(2, 3, 7, 2) * 4
+    fast = spacing_unevenness(lines)
+    assert fast.shape == (2, 3)
+    for b in range(2):
+        for q in range(3):
+            assert abs(float(fast[b, q]) - reference_unevenness(lines[b, q])) < 1e-5
+    assert float(spacing_unevenness(line(0.0))) < 1e-6  # evenly spaced, whatever its length
+    bunched = torch.cat([line(0.0, -10, -9, 10), line(0.0, -8, 10, 10)])  # half the points in the first 2 m
+    scores = rescore_spacing(torch.tensor([[0.8, 0.8]]), torch.stack([line(0.0), bunched])[None], penalty=1.0)
+    assert abs(float(scores[0, 0]) - 0.8) < 1e-6 and float(scores[0, 1]) < 0.8 * 0.5
+
+
+def test_tile_normalisation_keeps_each_tiles_order_and_lifts_unsure_tiles():
+    scores = torch.tensor([[0.8, 0.4, 0.9], [0.2, 0.1, 0.0]])
+    valid = torch.tensor([[True, True, False], [True, True, True]])  # the 0.9 is suppressed
+    out = normalise_by_tile_max(scores, valid, power=0.5)
+    assert torch.allclose(out[0], scores[0] / 0.8 ** 0.5) and torch.allclose(out[1], scores[1] / 0.2 ** 0.5)
+    assert float(out[0, 0]) < 1.0 and abs(float(out[1, 0]) - 0.2 ** 0.5) < 1e-6
+    assert torch.equal(normalise_by_tile_max(scores, None, power=0.0), scores)
+    assert torch.allclose(normalise_by_tile_max(scores, None, power=1.0).amax(-1), torch.ones(2))
+    empty = torch.zeros(1, 3)
+    assert torch.equal(normalise_by_tile_max(empty, None, power=0.5), empty)  # no line: unchanged, no NaN
+    with pytest.raises(ValueError, match="power"):
+        normalise_by_tile_max(scores, None, power=1.5)

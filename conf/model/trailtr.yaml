@@ -23,6 +23,8 @@ net:
   support_scale: null                 # rescore by direction-matched trail support at inference; null: off
   ridge_search_m: null                # snap points to the trail-density ridge within +- metres; null: off
   ridge_rescore: false                # with ridge snapping: score x fraction of the points that found a ridge
+  spacing_penalty: null               # after NMS: score x exp(-penalty x unevenness of the point spacing); null: off
+  tile_score_power: null              # after NMS: a tile's scores / (its top score)^power, 0 to 1; null: off
 
 criterion:
   _target_: trailtr_pl.model.criterion.SetCriterion

@@ -18,6 +18,14 @@ Ridge snapping: the decoder places a line to within a metre or so, but the trail
 peaks on the lane centre to within centimetres. ``snap_to_ridge`` moves every point along its line's
 normal to the peak of the direction-matched density within a short search window, the way a
 rule-based extractor would place it, and leaves a point alone where no trail drove.
+
+Shape and tile rescoring, after NMS: the decoder is trained on evenly resampled GT, so a line whose
+points bunch up or spread out is one it is unsure of; ``spacing_unevenness`` (the coefficient of
+variation of a line's segment lengths) separates true from false lines about as well as the score
+does. ``rescore_spacing`` multiplies the score by exp(-penalty * unevenness). AP pools the lines of every
+tile, but a tile unlike the training tiles (sparse trails, another lane layout) lowers every score in
+it at once; ``normalise_by_tile_max`` divides a tile's scores by its top score to a power between 0
+(off) and 1 (every tile's best line scores 1), which keeps each tile's own order.
 """
 
 from __future__ import annotations
@@ -124,6 +132,29 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
 def rescore(scores: Tensor, support: Tensor, scale: float) -> Tensor:
     """(B, Q) scores times the mean over the m points of 1 - exp(-support / scale), support (B, Q, m)."""
     return scores * (1 - torch.exp(-support.clamp(min=0) / scale)).mean(-1)
+
+
+def spacing_unevenness(lines_m: Tensor) -> Tensor:
+    """(..., m, 2) -> (...): standard deviation over mean of the m - 1 segment lengths (0: evenly spaced)."""
+    lengths = (lines_m[..., 1:, :] - lines_m[..., :-1, :]).norm(dim=-1)
+    return lengths.std(dim=-1, unbiased=False) / lengths.mean(dim=-1).clamp(min=1e-6)
+
+
+def rescore_spacing(scores: Tensor, lines_m: Tensor, penalty: float) -> Tensor:
+    """(B, Q) scores times exp(-penalty * spacing_unevenness) of their lines (B, Q, m, 2) in metres."""
+    return scores * torch.exp(-penalty * spacing_unevenness(lines_m))
+
+
+def normalise_by_tile_max(scores: Tensor, valid: Tensor | None, power: float) -> Tensor:
+    """(B, Q) scores divided by the top valid score of their tile to ``power`` (0 to 1, so scores stay <= 1).
+
+    ``valid`` (B, Q) bool or None (all valid); a tile without a valid line keeps its scores.
+    """
+    if not 0.0 <= power <= 1.0:
+        raise ValueError(f"tile score power must lie in [0, 1], got {power}")
+    candidates = scores if valid is None else torch.where(valid, scores, torch.zeros_like(scores))
+    top = candidates.max(dim=-1, keepdim=True).values
+    return torch.where(top > 0, scores / top.clamp(min=1e-12) ** power, scores)
 
 
 def densify(lines: Tensor, num_points: int) -> Tensor:

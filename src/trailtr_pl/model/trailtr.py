@@ -29,7 +29,14 @@ from trailtr_pl.model.attention import sampling_frames
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.decoder import Decoder, inverse_sigmoid
 from trailtr_pl.model.half_turn import fuse_views, turn_grid, unturn_points
-from trailtr_pl.model.postprocess import chamfer_nms, rescore, snap_to_ridge, trail_support
+from trailtr_pl.model.postprocess import (
+    chamfer_nms,
+    normalise_by_tile_max,
+    rescore,
+    rescore_spacing,
+    snap_to_ridge,
+    trail_support,
+)
 
 
 class TrailTR(nn.Module):
@@ -64,6 +71,10 @@ class TrailTR(nn.Module):
             and NMS; None keeps the decoder's points (the paper).
         ridge_rescore: with ridge snapping, also multiply each score by the fraction of the line's points
             that found a ridge (a line drawn across or beside the trails finds few).
+        spacing_penalty: at inference, after NMS, multiply each score by exp(-penalty x the coefficient of
+            variation of the line's segment lengths) (``postprocess.rescore_spacing``); None: off.
+        tile_score_power: at inference, after NMS, divide each tile's scores by its top score to this power
+            (0 to 1; ``postprocess.normalise_by_tile_max``); None: off.
         half_turn_ensemble: at inference, also decode each tile turned by 180 degrees and fuse the two
             views' lines (``half_turn.fuse_views``: pairs within ``half_turn_pair_m`` are averaged, lone
             lines keep half their score), before the steps above. Doubles inference cost; needs the score
@@ -92,6 +103,8 @@ class TrailTR(nn.Module):
         support_scale: float | None = None,
         ridge_search_m: float | None = None,
         ridge_rescore: bool = False,
+        spacing_penalty: float | None = None,
+        tile_score_power: float | None = None,
         half_turn_ensemble: bool = False,
         half_turn_pair_m: float = 1.5,
     ) -> None:
@@ -107,6 +120,10 @@ class TrailTR(nn.Module):
         self.support_scale = None if support_scale is None else float(support_scale)
         self.ridge_search_m = None if ridge_search_m is None else float(ridge_search_m)
         self.ridge_rescore = bool(ridge_rescore)
+        self.spacing_penalty = None if spacing_penalty is None else float(spacing_penalty)
+        self.tile_score_power = None if tile_score_power is None else float(tile_score_power)
+        if self.tile_score_power is not None and not 0.0 <= self.tile_score_power <= 1.0:
+            raise ValueError(f"tile_score_power must lie in [0, 1] (or be None), got {tile_score_power}")
         if not isinstance(grid, GridSpec):
             raise TypeError(f"grid must be a GridSpec, got {type(grid).__name__}")
         self.grid = grid
@@ -211,7 +228,7 @@ class TrailTR(nn.Module):
 
     @torch.no_grad()
     def postprocess(self, grid: Tensor, outputs: dict) -> None:
-        """Ridge snapping, then rescoring, then NMS (each when switched on), in place."""
+        """Ridge snapping, then rescoring, then NMS, then shape and tile rescoring (each when on), in place."""
         raw = outputs.get("raw") or {k: outputs[k] for k in ("pred_points", "pred_logits") if k in outputs}
         ridge_share = None  # (B, Q) share of each line's points on a ridge, when it rescores
         if self.ridge_search_m is not None:
@@ -229,6 +246,13 @@ class TrailTR(nn.Module):
         if self.nms_distance_m is not None:
             kept = self.suppress(outputs)
             outputs["valid"] = kept & outputs["valid"] if "valid" in outputs else kept
+        if "pred_logits" in outputs and (self.spacing_penalty is not None or self.tile_score_power is not None):
+            scores = outputs["pred_logits"].squeeze(-1).sigmoid()
+            if self.spacing_penalty is not None:
+                scores = rescore_spacing(scores, outputs["pred_points"] * self.tile_metres, self.spacing_penalty)
+            if self.tile_score_power is not None:
+                scores = normalise_by_tile_max(scores, outputs.get("valid"), self.tile_score_power)
+            outputs["pred_logits"] = inverse_sigmoid(scores, eps=1e-12)[..., None]
         if any(outputs[k] is not v for k, v in raw.items()):
             outputs["raw"] = raw
 
