@@ -13,9 +13,6 @@ net:
   support_scale: 0.5           # score x mean(1 - exp(-support / 0.5)) along the line
   ridge_search_m: 2.0          # points snap to the trail-density ridge within +-2 m (chosen on the training towns)
   ridge_rescore: true          # and score x the fraction of points that found a ridge (training towns: +0.8 AP)
-  spacing_penalty: 1.0         # after NMS, score x exp(-CV of the segment lengths) and a tile's scores over
-  tile_score_power: 0.5        # the square root of its top score: chosen on 240 tiles of the training
-                               # towns, two 1,000-step checkpoints: 41.7 / 43.1 -> 42.6 / 44.1 AP (README)
 
 criterion:
   one2many_max_fill: 0.5       # k = min(6, 15 // N) copies of a tile's N lines

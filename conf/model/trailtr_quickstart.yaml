@@ -1,4 +1,5 @@
-# The quickstart's model: TrailTR-small of the quick profile, plus the half-turn ensemble at inference.
+# The quickstart's model: TrailTR-small of the quick profile, plus the half-turn ensemble and spacing and
+# tile rescoring at inference.
 # It is its own model config (not a key set by experiment=quickstart) so that `model=rule_based
 # experiment=quickstart` replaces it whole.
 defaults:
@@ -11,3 +12,8 @@ net:
   # (README "Model and training"). Off in the profile so the paper-table sweeps keep the setting they
   # were rerun with; `+inference.half_turn_ensemble=true` turns it on for any checkpoint.
   half_turn_ensemble: true
+  # After NMS, score x exp(-CV of the segment lengths), then a tile's scores over the square root of its
+  # top score: chosen on 240 tiles of the training towns, two 1,000-step checkpoints: 41.7 / 43.1 ->
+  # 42.6 / 44.1 AP (README "Model and training"). Off in the profile, like the ensemble.
+  spacing_penalty: 1.0
+  tile_score_power: 0.5
