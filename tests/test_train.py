@@ -42,6 +42,26 @@ def test_fast_dev_run_every_model(compose_cfg, tiny_town, model):
     assert record["metrics"]["val/AP"] == metrics["val/AP"]
 
 
+def test_metrics_record_the_commit_the_run_started_from(compose_cfg, tiny_town, monkeypatch):
+    # A commit made while a long run trains must not be credited with its figures.
+    import trailtr_pl.train as train_module
+
+    head = {"commit": "start01"}
+    build = train_module.build_seeded_run
+
+    def build_then_commit(*args, **kwargs):
+        built = build(*args, **kwargs)
+        head["commit"] = "later02"  # someone commits once the run is under way
+        return built
+
+    monkeypatch.setattr(train_module, "git_commit", lambda: head["commit"])
+    monkeypatch.setattr(train_module, "build_seeded_run", build_then_commit)
+    cfg = compose_cfg(folder_run(tiny_town, "model.net.num_layers=1"))
+    train(cfg)
+    record = json.loads((Path(cfg.paths.output_dir) / "metrics.json").read_text())
+    assert record["git_commit"] == "start01"
+
+
 def test_max_steps_inside_an_epoch_still_validates_at_the_end(compose_cfg, tiny_town):
     # Validation every 5 epochs, but training stops after 2 steps of the first: the run validates once at
     # the end, so metrics.json has val figures (Table 5's fixed-tile job had none before this).

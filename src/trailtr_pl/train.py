@@ -75,6 +75,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
     with nothing to learn (``model.criterion: null``, the rule-based baseline) is validated (and tested)
     on the same tiles instead, so sweeps can hold it as a row."""
     start = time.perf_counter()
+    commit = git_commit()  # the code the run starts from, not whatever HEAD is when it ends
     check_train(cfg)
     grid = grid_from_config(cfg)  # before anything is written or read: a bad grid value is one error line
     output_dir = Path(cfg.paths.output_dir)
@@ -115,7 +116,7 @@ def train(cfg: DictConfig) -> dict[str, float]:
     wall = time.perf_counter() - start
     hparams = run_config(cfg, resolve=False)
     record = {"metrics": metrics, "wall_seconds": round(wall, 1), "overrides": run_overrides(),
-              "git_commit": git_commit(), "global_step": trainer.global_step, "config": hparams}
+              "git_commit": commit, "global_step": trainer.global_step, "config": hparams}
     if trainer.is_global_zero:
         (output_dir / "metrics.json").write_text(json.dumps(record, indent=2, default=str))
         for logger in loggers:
