@@ -33,5 +33,7 @@ def test_the_quickstart_network_carries_the_half_turn_ensemble(compose_cfg, expe
     cfg = compose_cfg([f"experiment={experiment}"])
     net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
     assert isinstance(net, TrailTR) and net.half_turn_ensemble
+    assert net.decoder_points == 10 and net.grid.num_points == 20
     profile_cfg = compose_cfg(["profile=quick"])
-    assert not instantiate_with_grid(profile_cfg.model.net, grid_from_config(profile_cfg)).half_turn_ensemble
+    profile_net = instantiate_with_grid(profile_cfg.model.net, grid_from_config(profile_cfg))
+    assert not profile_net.half_turn_ensemble and profile_net.decoder_points == profile_net.grid.num_points

@@ -11,7 +11,7 @@ from trailtr_pl.grid import PAPER_GRID, GridSpec
 from trailtr_pl.model.backbone import Backbone
 from trailtr_pl.model.criterion import SetCriterion
 from trailtr_pl.model.decoder import Decoder
-from trailtr_pl.model.trailtr import TrailTR
+from trailtr_pl.model.trailtr import TrailTR, interpolation_matrix
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 H, W, M = 32, 64, 20
@@ -75,6 +75,39 @@ def test_output_contract(batch):
     model.eval()
     out = model(torch.randn(batch, 3, H, W))
     assert "one2many" not in out and out["pred_points"].shape == (batch, 5, M, 2)
+
+
+@pytest.mark.parametrize(("k", "m"), [(2, 20), (6, 20), (10, 20), (7, 13), (20, 20)])
+def test_interpolation_matrix_agrees_with_numpy_interp(k, m):
+    """Reference: each coordinate interpolated by np.interp from k knots at i / (k - 1) to m at j / (m - 1)."""
+    import numpy as np
+
+    rng = np.random.default_rng(k * 100 + m)
+    points = rng.normal(size=(k, 2))
+    knots, targets = np.linspace(0, 1, k), np.linspace(0, 1, m)
+    expected = np.stack([np.interp(targets, knots, points[:, c]) for c in range(2)], axis=1)
+    weights = interpolation_matrix(k, m)
+    assert weights.shape == (m, k)
+    np.testing.assert_allclose(weights.double().numpy() @ points, expected, atol=1e-6)
+    assert torch.allclose(weights.sum(1), torch.ones(m))
+    if k == m:
+        assert torch.equal(weights, torch.eye(m))
+
+
+def test_fewer_decoder_points_still_give_m_points_everywhere():
+    model = tiny(decoder_points=6)
+    assert model.point_embed.weight.shape[0] == 6
+    out = model(torch.randn(2, 3, H, W))
+    for group in (out, out["one2many"]):
+        assert group["pred_points"].shape[2] == M
+        assert all(layer["pred_points"].shape[2] == M for layer in group["aux_outputs"])
+    loss = SetCriterion(grid=PAPER_GRID, one2many_repeats=2)(out, [{"points": torch.rand(2, M, 2)}] * 2)["loss"]
+    loss.backward()
+    assert model.point_embed.weight.grad is not None
+    model.eval()
+    assert model(torch.randn(1, 3, H, W))["pred_points"].shape == (1, 5, M, 2)
+    with pytest.raises(ValueError, match="decoder_points"):
+        tiny(decoder_points=M + 1)
 
 
 def test_without_score_head():

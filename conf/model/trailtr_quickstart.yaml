@@ -1,5 +1,5 @@
-# The quickstart's model: TrailTR-small of the quick profile, plus the half-turn ensemble and spacing and
-# tile rescoring at inference.
+# The quickstart's model: TrailTR-small of the quick profile on 10 decoder points per line, plus the
+# half-turn ensemble and spacing and tile rescoring at inference.
 # It is its own model config (not a key set by experiment=quickstart) so that `model=rule_based
 # experiment=quickstart` replaces it whole.
 defaults:
@@ -7,6 +7,12 @@ defaults:
   - _self_
 
 net:
+  # The decoder works on 10 points per line, interpolated linearly to the grid's 20 for the loss, the
+  # post-processing and the metric: the decoder is most of a step and its cost grows with the points,
+  # so a step takes 0.51 s instead of 0.80 s (`bench train`), and 1,600 steps fit in 15 minutes where
+  # 1,000 did before. Same machine, seed 0: 44.4 AP at 1,600 steps in 13 min 17 s wall, against 40.8 AP
+  # for 20 points at 1,000 steps in 15 min 16 s (README "Quickstart").
+  decoder_points: 10
   # At inference, also decode each tile turned by 180 degrees and fuse the two views' lines
   # (model/half_turn.py). 600-step default runs, 3 seeds: organic_5 +1.9 AP, CommonRoad +1.8, AV2 +0.2
   # (README "Model and training"). Off in the profile so the paper-table sweeps keep the setting they

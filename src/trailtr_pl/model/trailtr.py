@@ -53,6 +53,11 @@ class TrailTR(nn.Module):
         num_sampling_points: deformable-attention points per head and level.
         num_queries: one-to-one instance queries, the only ones used at inference.
         num_queries_one2many: extra instance queries used in training only (0 disables the branch).
+        decoder_points: point queries per instance k (default: the grid's m). With k < m the decoder
+            works on k points and each layer's k points are interpolated linearly to the m points that the
+            loss, the post-processing and the metric see (``interpolation_matrix``). The decoder's cost
+            grows with Q x k, and a Chamfer metric barely needs m points (GT cut to 10 points and back
+            scores 99.8 AP against itself).
         score_head: predict one confidence logit per instance. Without it the output has no
             ``pred_logits`` and downstream scores are constant. Average precision needs a score: it sorts
             predictions from confident to unconfident and traces precision against recall along that order;
@@ -96,6 +101,7 @@ class TrailTR(nn.Module):
         num_sampling_points: int = 4,
         num_queries: int = 70,
         num_queries_one2many: int = 300,
+        decoder_points: int | None = None,
         score_head: bool = True,
         dense_head: bool = False,
         direction_bins: int = 8,
@@ -147,7 +153,13 @@ class TrailTR(nn.Module):
             num_sampling_points=num_sampling_points,
         )
         self.instance_embed = nn.Embedding(num_queries + num_queries_one2many, 2 * d_model)
-        self.point_embed = nn.Embedding(grid.num_points, 2 * d_model)
+        self.decoder_points = grid.num_points if decoder_points is None else int(decoder_points)
+        if not 2 <= self.decoder_points <= grid.num_points:
+            raise ValueError(f"decoder_points must lie in [2, {grid.num_points}] (the grid's num_points), "
+                             f"got {decoder_points}")
+        self.point_embed = nn.Embedding(self.decoder_points, 2 * d_model)
+        self.register_buffer("point_upsample", interpolation_matrix(self.decoder_points, grid.num_points),
+                             persistent=False)
         self.reference_points = nn.Linear(d_model, 2)
         self.score_heads = None
         if score_head:
@@ -200,6 +212,8 @@ class TrailTR(nn.Module):
         )
         layers = []
         for i, (h, p) in enumerate(zip(hidden, points, strict=True)):
+            if self.decoder_points != self.grid.num_points:  # (B, Q, k, 2) -> (B, Q, m, 2)
+                p = torch.einsum("mk,bqkc->bqmc", self.point_upsample, p)
             out = {"pred_points": p}
             if self.score_heads is not None:
                 out["pred_logits"] = self.score_heads[i](h.mean(dim=2))
@@ -266,6 +280,20 @@ class TrailTR(nn.Module):
             scores = -torch.arange(lines.shape[1], device=lines.device, dtype=lines.dtype).expand(lines.shape[:2])
         return torch.stack([chamfer_nms(lines[b], scores[b], max_distance_m=self.nms_distance_m)
                             for b in range(len(lines))])
+
+
+def interpolation_matrix(k: int, m: int) -> Tensor:
+    """(m, k) weights that resample k points, equally spaced in their index, to m points the same way:
+    output j lies at j / (m - 1) of the way along, between its two neighbouring inputs, by linear
+    interpolation (each row sums to 1; the first and last points are kept)."""
+    position = torch.linspace(0, k - 1, m, dtype=torch.float64)
+    left = position.floor().long().clamp(max=k - 2)
+    frac = position - left
+    weights = torch.zeros(m, k, dtype=torch.float64)
+    rows = torch.arange(m)
+    weights[rows, left] = 1 - frac
+    weights[rows, left + 1] += frac
+    return weights.float()
 
 
 def _split_layers(layers: list[dict], queries: slice) -> dict:
