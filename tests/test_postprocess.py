@@ -113,9 +113,10 @@ def reference_bilinear(grid: torch.Tensor, u: float, v: float, channels: list[in
 
 
 def reference_snap(grid: torch.Tensor, line: torch.Tensor, bins: int, metres: torch.Tensor, search_m: float,
-                   step_m: float, min_density: float) -> torch.Tensor:
+                   step_m: float, min_density: float, nearest_ratio: float | None = None) -> torch.Tensor:
     """One point at a time: the normal of the central difference, the density of the incoming edge's bin and
-    its neighbours at every step along it, the best sample, a parabola through it and its neighbours."""
+    its neighbours at every step along it, the best sample (or the nearest local maximum of at least
+    ``nearest_ratio`` x the best), a parabola through it and its neighbours."""
     import math
 
     pts = [(float(p[0]) * float(metres[0]), float(p[1]) * float(metres[1])) for p in line]
@@ -133,6 +134,10 @@ def reference_snap(grid: torch.Tensor, line: torch.Tensor, bins: int, metres: to
                                       (py + i * step_m * ny) / float(metres[1]), channels)
                    for i in range(-half, half + 1)]
         best = max(range(len(profile)), key=lambda i: (profile[i], -i))
+        if nearest_ratio is not None:
+            peaks = [i for i in range(1, len(profile) - 1) if profile[i - 1] < profile[i] >= profile[i + 1]
+                     and profile[i] >= nearest_ratio * profile[best]]
+            best = min(peaks, key=lambda i: (abs(i - half), i)) if peaks else best
         shift = 0.0
         if profile[best] > min_density and 0 < best < len(profile) - 1:
             left, centre, right = profile[best - 1], profile[best], profile[best + 1]
@@ -150,11 +155,13 @@ def test_snap_to_ridge_matches_the_reference():
     grid = torch.nn.functional.avg_pool2d(torch.rand(2, 7, 24, 48) * 3, 3, stride=1, padding=1)
     metres = torch.tensor([24.0, 12.0])
     points = 0.2 + 0.6 * torch.rand(2, 3, 1, 2) + torch.cumsum(torch.rand(2, 3, 6, 2) * 0.05, dim=2)
-    fast, _ = snap_to_ridge(grid, points, 6, metres, search_m=1.5, step_m=0.25, min_density=1.0)
-    for b in range(2):
-        for q in range(3):
-            expected = reference_snap(grid[b], points[b, q], 6, metres, 1.5, 0.25, 1.0)
-            assert torch.allclose(fast[b, q], expected, atol=1e-4), (b, q)
+    for ratio in (None, 0.3, 0.8):
+        fast, _ = snap_to_ridge(grid, points, 6, metres, search_m=1.5, step_m=0.25, min_density=1.0,
+                                nearest_ratio=ratio)
+        for b in range(2):
+            for q in range(3):
+                expected = reference_snap(grid[b], points[b, q], 6, metres, 1.5, 0.25, 1.0, ratio)
+                assert torch.allclose(fast[b, q], expected, atol=1e-4), (ratio, b, q)
 
 
 def ridge_grid(lane_v_m: float, bins: int = 4, channel: int = 1, sigma_m: float = 0.6) -> torch.Tensor:
@@ -181,6 +188,25 @@ def test_a_line_off_a_lane_is_moved_onto_its_ridge_and_lines_without_trail_stay(
     assert (snapped[0, :, 1] - 15.3).abs().max() < 0.05  # bilinear between 0.5 m cells: a few cm off the peak
     assert torch.allclose(snapped[0, :, 0], lines[0, :, 0], atol=1e-5)  # moved along the normal only
     assert torch.allclose(snapped[1:], lines[1:], atol=1e-5)
+
+
+def test_nearest_peak_keeps_a_line_on_its_lane_beside_a_busier_one():
+    from trailtr_pl.model.postprocess import snap_to_ridge
+
+    metres = torch.tensor([60.0, 30.0])
+    # Two same-direction lanes 3.6 m apart, the far one twice as busy; the line runs 1.5 m off the near one.
+    grid = ridge_grid(13.2) + 2 * ridge_grid(16.8)
+    east = torch.stack([torch.linspace(5, 55, 20), torch.full((20,), 14.7)], -1)[None, None] / metres
+    highest, _ = snap_to_ridge(grid, east, 4, metres, search_m=2.5)
+    nearest, on_ridge = snap_to_ridge(grid, east, 4, metres, search_m=2.5, nearest_ratio=0.3)
+    assert ((highest[0, 0] * metres)[:, 1] - 16.8).abs().max() < 0.1  # jumped to the busier lane
+    assert ((nearest[0, 0] * metres)[:, 1] - 13.2).abs().max() < 0.1 and on_ridge.all()
+    # A near bump below the ratio is passed over for the lane's real peak.
+    faint = ridge_grid(13.2) * 0.2 + 2 * ridge_grid(16.8)
+    skipped, _ = snap_to_ridge(faint, east, 4, metres, search_m=2.5, nearest_ratio=0.3)
+    assert ((skipped[0, 0] * metres)[:, 1] - 16.8).abs().max() < 0.1
+    with pytest.raises(ValueError, match="nearest_ratio"):
+        snap_to_ridge(grid, east, 4, metres, search_m=2.5, nearest_ratio=0.0)
 
 
 def test_heading_bins_equal_the_rasterisers_yaw_bins():

@@ -95,8 +95,9 @@ def point_normals(lines_m: Tensor) -> Tensor:
 
 
 def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, *, search_m: float,
-                  step_m: float = 0.1, min_density: float = 1e-3) -> tuple[Tensor, Tensor]:
-    """Move every point along its line's normal onto the highest direction-matched trail density in a window.
+                  step_m: float = 0.1, min_density: float = 1e-3,
+                  nearest_ratio: float | None = None) -> tuple[Tensor, Tensor]:
+    """Move every point along its line's normal onto a direction-matched trail-density peak in a window.
 
     Args:
         grid: (B, C, H, W), direction channels first. points: (B, Q, m, 2) normalised (u, v).
@@ -105,6 +106,10 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
         step_m: spacing of the density samples in the window; the peak is refined between samples by a
             parabola through the best sample and its neighbours.
         min_density: a point whose window peaks below this (no trail in its direction) stays put.
+        nearest_ratio: None: the window's highest sample is the peak. A ratio r in (0, 1]: the peak is
+            the local maximum nearest to the point among those at least r x the window's highest. On a
+            road of parallel same-direction lanes the highest peak may belong to the next lane, and
+            points of one line then snap to different lanes (a zigzag); the nearest one keeps the lane.
     Returns:
         (B, Q, m, 2) the moved points, normalised; (B, Q, m) bool, True where a point found a ridge (the
         fraction of a line's points on a ridge is evidence that the line is a lane, used for rescoring).
@@ -117,6 +122,19 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
     window = metres[..., None, :] + offsets[:, None] * normal[..., None, :]  # (B, Q, m, K, 2)
     profile = matched_density(grid, window / tile_size_m, own[..., None].expand(-1, -1, -1, len(offsets)), bins)
     best, peak = profile.max(dim=-1)  # (B, Q, m)
+    if nearest_ratio is not None:
+        if not 0.0 < nearest_ratio <= 1.0:
+            raise ValueError(f"nearest_ratio must lie in (0, 1] (or be None), got {nearest_ratio}")
+        centre_samples = profile[..., 1:-1]
+        # Rising into the sample and not rising after it: one sample per plateau, never the window edges.
+        local_max = (centre_samples > profile[..., :-2]) & (centre_samples >= profile[..., 2:])
+        local_max &= centre_samples >= nearest_ratio * best[..., None]
+        distance = torch.where(local_max, offsets[1:-1].abs(), torch.full_like(centre_samples, float("inf")))
+        nearest = distance.argmin(dim=-1) + 1  # (B, Q, m); a window without a local maximum gives 1
+        found = local_max.any(dim=-1)
+        # No interior local maximum means the density rises to an edge: the edge stands in, and stays put.
+        peak = torch.where(found, nearest, peak)
+        best = torch.where(found, profile.gather(-1, nearest[..., None]).squeeze(-1), best)
     inner = peak.clamp(1, len(offsets) - 2)
     left, centre, right = (profile.gather(-1, (inner + d)[..., None]).squeeze(-1) for d in (-1, 0, 1))
     curvature = left - 2 * centre + right

@@ -76,6 +76,9 @@ class TrailTR(nn.Module):
             and NMS; None keeps the decoder's points (the paper).
         ridge_rescore: with ridge snapping, also multiply each score by the fraction of the line's points
             that found a ridge (a line drawn across or beside the trails finds few).
+        ridge_nearest_ratio: with ridge snapping, snap to the nearest density peak of at least this share
+            of the window's highest instead of the highest (``snap_to_ridge(nearest_ratio=...)``); None:
+            the highest.
         spacing_penalty: at inference, after NMS, multiply each score by exp(-penalty x the coefficient of
             variation of the line's segment lengths) (``postprocess.rescore_spacing``); None: off.
         tile_score_power: at inference, after NMS, divide each tile's scores by its top score to this power
@@ -109,6 +112,7 @@ class TrailTR(nn.Module):
         support_scale: float | None = None,
         ridge_search_m: float | None = None,
         ridge_rescore: bool = False,
+        ridge_nearest_ratio: float | None = None,
         spacing_penalty: float | None = None,
         tile_score_power: float | None = None,
         half_turn_ensemble: bool = False,
@@ -126,6 +130,9 @@ class TrailTR(nn.Module):
         self.support_scale = None if support_scale is None else float(support_scale)
         self.ridge_search_m = None if ridge_search_m is None else float(ridge_search_m)
         self.ridge_rescore = bool(ridge_rescore)
+        self.ridge_nearest_ratio = None if ridge_nearest_ratio is None else float(ridge_nearest_ratio)
+        if self.ridge_nearest_ratio is not None and not 0.0 < self.ridge_nearest_ratio <= 1.0:
+            raise ValueError(f"ridge_nearest_ratio must lie in (0, 1] (or be None), got {ridge_nearest_ratio}")
         self.spacing_penalty = None if spacing_penalty is None else float(spacing_penalty)
         self.tile_score_power = None if tile_score_power is None else float(tile_score_power)
         if self.tile_score_power is not None and not 0.0 <= self.tile_score_power <= 1.0:
@@ -247,7 +254,8 @@ class TrailTR(nn.Module):
         ridge_share = None  # (B, Q) share of each line's points on a ridge, when it rescores
         if self.ridge_search_m is not None:
             outputs["pred_points"], on_ridge = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
-                                                             self.tile_metres, search_m=self.ridge_search_m)
+                                                             self.tile_metres, search_m=self.ridge_search_m,
+                                                             nearest_ratio=self.ridge_nearest_ratio)
             ridge_share = on_ridge.float().mean(-1) if self.ridge_rescore else None
         if "pred_logits" in outputs and (self.support_scale is not None or ridge_share is not None):
             scores = outputs["pred_logits"].squeeze(-1).sigmoid()
