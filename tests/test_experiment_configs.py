@@ -29,11 +29,13 @@ def test_the_rule_based_baseline_replaces_the_experiments_model(compose_cfg, exp
 
 
 @pytest.mark.parametrize("experiment", ["quickstart", "quickstart_long", "quickstart_dr"])
-def test_the_quickstart_network_carries_the_half_turn_ensemble(compose_cfg, experiment):
+def test_the_quickstart_network_carries_its_inference_switches(compose_cfg, experiment):
     cfg = compose_cfg([f"experiment={experiment}"])
     net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
     assert isinstance(net, TrailTR) and net.half_turn_ensemble
     assert net.decoder_points == 10 and net.grid.num_points == 20
+    assert net.ridge_search_m == 1.25 and net.ridge_nearest_ratio == 0.3
     profile_cfg = compose_cfg(["profile=quick"])
     profile_net = instantiate_with_grid(profile_cfg.model.net, grid_from_config(profile_cfg))
     assert not profile_net.half_turn_ensemble and profile_net.decoder_points == profile_net.grid.num_points
+    assert profile_net.ridge_search_m == 2.0 and profile_net.ridge_nearest_ratio is None

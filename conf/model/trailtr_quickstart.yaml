@@ -1,5 +1,5 @@
 # The quickstart's model: TrailTR-small of the quick profile on 10 decoder points per line, plus the
-# half-turn ensemble and spacing and tile rescoring at inference.
+# half-turn ensemble, spacing and tile rescoring, and a narrower, nearest-peak ridge snap at inference.
 # It is its own model config (not a key set by experiment=quickstart) so that `model=rule_based
 # experiment=quickstart` replaces it whole.
 defaults:
@@ -23,3 +23,10 @@ net:
   # 42.6 / 44.1 AP (README "Model and training"). Off in the profile, like the ensemble.
   spacing_penalty: 1.0
   tile_score_power: 0.5
+  # Ridge snapping in a +-1.25 m window (the profile's +-2 m was chosen for an older, less exact model)
+  # onto the nearest density peak of at least 0.3 x the window's highest, so that a line beside a busier
+  # lane stays on its own. Chosen on 1,120 tiles of the training towns (`sim_organic_original` val):
+  # 40.8 / 39.7 -> 42.2 / 41.4 AP for the seed-0 / seed-1 quickstart checkpoints (README "Model and
+  # training"). Off in the profile, like the ensemble.
+  ridge_search_m: 1.25
+  ridge_nearest_ratio: 0.3
