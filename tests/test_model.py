@@ -308,7 +308,8 @@ def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switch
         quick = compose("train", overrides=["experiment=quickstart"])
     assert paper.model.net.dense_head is False and paper.model.net.nms_distance_m is None
     assert paper.model.net.ridge_search_m is None and paper.model.net.support_scale is None
-    assert quick.model.net.ridge_search_m == 2.0 and quick.model.net.ridge_rescore is True
+    assert quick.model.net.ridge_search_m == 1.25 and quick.model.net.ridge_rescore is True
+    assert quick.model.net.ridge_nearest_ratio == 0.3 and paper.model.net.get("ridge_nearest_ratio") is None
     assert paper.model.net.ridge_rescore is False
     assert paper.model.net.spacing_penalty is None and paper.model.net.tile_score_power is None
     assert quick.model.net.spacing_penalty == 1.0 and quick.model.net.tile_score_power == 0.5
