@@ -28,7 +28,7 @@ def test_the_rule_based_baseline_replaces_the_experiments_model(compose_cfg, exp
     assert isinstance(net, RuleBasedExtractor)
 
 
-@pytest.mark.parametrize("experiment", ["quickstart", "quickstart_long", "quickstart_dr"])
+@pytest.mark.parametrize("experiment", ["quickstart", "quickstart_long", "quickstart_dr", "quickstart_wide"])
 def test_the_quickstart_network_carries_its_inference_switches(compose_cfg, experiment):
     cfg = compose_cfg([f"experiment={experiment}"])
     net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
@@ -39,3 +39,15 @@ def test_the_quickstart_network_carries_its_inference_switches(compose_cfg, expe
     profile_net = instantiate_with_grid(profile_cfg.model.net, grid_from_config(profile_cfg))
     assert not profile_net.half_turn_ensemble and profile_net.decoder_points == profile_net.grid.num_points
     assert profile_net.ridge_search_m == 2.0 and profile_net.ridge_nearest_ratio is None
+
+
+def test_quickstart_wide_changes_only_the_training_towns(compose_cfg):
+    quick = compose_cfg(["experiment=quickstart"])
+    wide = compose_cfg(["experiment=quickstart_wide"])
+    assert quick.dataset.name == "sim_organic" and wide.dataset.name == "sim_organic_plus_wide"
+    assert set(wide.dataset.splits.train.sources) == {"town", "wide"}
+    assert wide.dataset.splits.train.sources.town == quick.dataset.splits.train
+    # Validation and test towns stay the quickstart's, so the organic_5 figures compare.
+    assert wide.dataset.splits.val.towns == quick.dataset.splits.val.towns
+    assert wide.dataset.splits.test.towns == quick.dataset.splits.test.towns
+    assert wide.model == quick.model and wide.trainer == quick.trainer
