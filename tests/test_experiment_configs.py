@@ -28,7 +28,7 @@ def test_the_rule_based_baseline_replaces_the_experiments_model(compose_cfg, exp
     assert isinstance(net, RuleBasedExtractor)
 
 
-@pytest.mark.parametrize("experiment", ["quickstart", "quickstart_long", "quickstart_dr", "quickstart_wide"])
+@pytest.mark.parametrize("experiment", ["quickstart", "quickstart_long", "quickstart_dr"])
 def test_the_quickstart_network_carries_its_inference_switches(compose_cfg, experiment):
     cfg = compose_cfg([f"experiment={experiment}"])
     net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
@@ -41,13 +41,13 @@ def test_the_quickstart_network_carries_its_inference_switches(compose_cfg, expe
     assert profile_net.ridge_search_m == 2.0 and profile_net.ridge_nearest_ratio is None
 
 
-def test_quickstart_wide_changes_only_the_training_towns(compose_cfg):
+def test_the_quickstart_trains_on_the_small_and_the_wide_towns_and_validates_on_the_small_ones(compose_cfg):
     quick = compose_cfg(["experiment=quickstart"])
-    wide = compose_cfg(["experiment=quickstart_wide"])
-    assert quick.dataset.name == "sim_organic" and wide.dataset.name == "sim_organic_plus_wide"
-    assert set(wide.dataset.splits.train.sources) == {"town", "wide"}
-    assert wide.dataset.splits.train.sources.town == quick.dataset.splits.train
-    # Validation and test towns stay the quickstart's, so the organic_5 figures compare.
-    assert wide.dataset.splits.val.towns == quick.dataset.splits.val.towns
-    assert wide.dataset.splits.test.towns == quick.dataset.splits.test.towns
-    assert wide.model == quick.model and wide.trainer == quick.trainer
+    small = compose_cfg(["experiment=quickstart", "dataset=sim_organic"])
+    assert quick.dataset.name == "sim_organic_plus_wide" and small.dataset.name == "sim_organic"
+    assert set(quick.dataset.splits.train.sources) == {"town", "wide"}
+    assert quick.dataset.splits.train.sources.town == small.dataset.splits.train
+    # Validation and test towns are sim_organic's, so organic_5 figures compare across training towns.
+    assert quick.dataset.splits.val.towns == small.dataset.splits.val.towns
+    assert quick.dataset.splits.test.towns == small.dataset.splits.test.towns
+    assert quick.model == small.model and quick.trainer == small.trainer
