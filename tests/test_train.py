@@ -214,3 +214,29 @@ def test_fast_dev_run_simulated_presets(compose_cfg, dataset):
     cfg = compose_cfg([f"dataset={dataset}", *shorten, "model=trailtr_small", "model.net.num_layers=1",
                        "++trainer.fast_dev_run=true", "trainer.accelerator=cpu", "logger=none", *SMALL_TILE])
     assert 0.0 <= train(cfg)["val/AP"] <= 1.0
+
+
+@pytest.mark.parametrize("fused", [True, False])
+def test_the_optimizer_is_adamw_with_a_slower_backbone_fused_or_not(fused):
+    # The fused kernel is a speed switch only: both give AdamW's step and the backbone's lr factor.
+    from types import SimpleNamespace
+
+    import torch
+
+    from trailtr_pl.lit_module import TrailTRModule
+
+    class TinyNet(torch.nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.backbone = torch.nn.Linear(3, 3)
+            self.head = torch.nn.Linear(3, 1)
+
+    module = TrailTRModule(net=TinyNet(), criterion=None, grid=GridSpec(), lr=1e-3, backbone_lr_mult=0.1,
+                           fused_optimizer=fused)
+    module._trainer = SimpleNamespace(estimated_stepping_batches=10)
+    optimizer = module.configure_optimizers()["optimizer"]
+    assert isinstance(optimizer, torch.optim.AdamW) and optimizer.defaults["fused"] is fused
+    head, backbone = optimizer.param_groups
+    assert head["initial_lr"] == pytest.approx(1e-3) and backbone["initial_lr"] == pytest.approx(1e-4)
+    assert head["params"] == list(module.net.head.parameters())
+    assert backbone["params"] == list(module.net.backbone.parameters())

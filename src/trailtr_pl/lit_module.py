@@ -34,11 +34,15 @@ class TrailTRModule(L.LightningModule):
         grid: the tile grid: its tile size turns normalised points into metres, its resolution is the
             cell of the metric's trail mask.
         num_preview_tiles: validation tiles drawn to TensorBoard every validation epoch.
+        fused_optimizer: AdamW's fused kernel (CPU and CUDA) instead of its per-parameter loop. The
+            network has 192 parameter tensors, and on a 2-core CPU the loop took 51 ms of a 0.49 s
+            step where the fused kernel takes 9 ms. Same update rule; the last float digits differ.
     """
 
     def __init__(self, *, net: nn.Module, criterion: nn.Module | None, grid: GridSpec, lr: float = 6e-4,
                  weight_decay: float = 0.01, backbone_lr_mult: float = 0.1, warmup_steps: int = 500,
-                 warmup_start_factor: float = 1 / 3, min_lr_ratio: float = 1e-3, num_preview_tiles: int = 4) -> None:
+                 warmup_start_factor: float = 1 / 3, min_lr_ratio: float = 1e-3, num_preview_tiles: int = 4,
+                 fused_optimizer: bool = True) -> None:
         super().__init__()
         # Hyperparameters stay plain data (checkpoints load with weights_only=True); the run config,
         # stored beside them, holds the grid.
@@ -135,7 +139,8 @@ class TrailTRModule(L.LightningModule):
         lr = self.hparams.lr
         optimizer = torch.optim.AdamW([{"params": rest, "lr": lr},
                                        {"params": backbone, "lr": lr * self.hparams.backbone_lr_mult}],
-                                      lr=lr, weight_decay=self.hparams.weight_decay)
+                                      lr=lr, weight_decay=self.hparams.weight_decay,
+                                      fused=self.hparams.fused_optimizer)
         total = max(int(self.trainer.estimated_stepping_batches), 1)
         schedule = warmup_cosine(total_steps=total, warmup_steps=min(self.hparams.warmup_steps, total // 2),
                                  warmup_start_factor=self.hparams.warmup_start_factor,
