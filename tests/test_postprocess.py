@@ -209,6 +209,63 @@ def test_nearest_peak_keeps_a_line_on_its_lane_beside_a_busier_one():
         snap_to_ridge(grid, east, 4, metres, search_m=2.5, nearest_ratio=0.0)
 
 
+def reference_fill(values: list[float], known: list[bool]) -> list[float]:
+    """One entry at a time: linear between the nearest known entries either side, else the nearest one."""
+    idx = [i for i, k in enumerate(known) if k]
+    out = []
+    for i, value in enumerate(values):
+        if known[i] or not idx:
+            out.append(value)
+            continue
+        left = [j for j in idx if j < i]
+        right = [j for j in idx if j > i]
+        if left and right:
+            a, b = left[-1], right[0]
+            out.append(values[a] + (values[b] - values[a]) * (i - a) / (b - a))
+        else:
+            out.append(values[left[-1]] if left else values[right[0]])
+    return out
+
+
+def test_fill_along_line_matches_the_reference():
+    from trailtr_pl.model.postprocess import fill_along_line
+
+    torch.manual_seed(3)
+    values = torch.randn(4, 5, 9, dtype=torch.float64)
+    known = torch.rand(4, 5, 9) < 0.4
+    known[0, 0] = False  # a row without a known entry keeps its values
+    known[0, 1] = True
+    known[0, 2] = torch.tensor([False] * 8 + [True])  # only the last known: repeated backwards
+    filled = fill_along_line(values, known)
+    for b in range(4):
+        for q in range(5):
+            expected = reference_fill(values[b, q].tolist(), known[b, q].tolist())
+            assert filled[b, q].tolist() == pytest.approx(expected), (b, q)
+
+
+def test_filling_gaps_moves_a_line_whose_end_is_out_of_reach_as_a_whole():
+    from trailtr_pl.model.postprocess import snap_to_ridge
+
+    metres = torch.tensor([60.0, 30.0])
+    grid = ridge_grid(15.3)
+    # 0.9 m off the ridge along most of its length, drifting to 2.9 m at the east end (out of a 2 m window).
+    drift = torch.clamp(torch.linspace(-3.0, 2.0, 20), min=0.0)
+    line_m = torch.stack([torch.linspace(5, 55, 20), 15.3 + 0.9 + drift], -1)
+    plain, on_ridge = snap_to_ridge(grid, (line_m / metres)[None, None], 4, metres, search_m=2.0)
+    filled, same = snap_to_ridge(grid, (line_m / metres)[None, None], 4, metres, search_m=2.0, fill_gaps=True)
+    assert torch.equal(on_ridge, same) and on_ridge[0, 0, 0] and not on_ridge[0, 0, -1]
+    plain, filled = plain[0, 0] * metres, filled[0, 0] * metres
+    off = ~on_ridge[0, 0]
+    assert torch.allclose(plain[off], line_m[off], atol=1e-5)  # without filling, those points stay put
+    # The points out of reach move by as much as the last point that found the ridge (beyond the last
+    # known point the shift is repeated), so the end no longer bends away from the lane.
+    moved = (filled - line_m).norm(dim=-1)
+    last_snapped = int(torch.nonzero(on_ridge[0, 0]).max())
+    assert moved[last_snapped] > 0.5
+    assert torch.allclose(moved[off], moved[last_snapped].expand(int(off.sum())), atol=1e-5)
+    assert ((filled[~off, 1] - 15.3).abs() < 0.1).all()
+
+
 def test_heading_bins_equal_the_rasterisers_yaw_bins():
     import math
 

@@ -24,6 +24,7 @@ net:
   ridge_search_m: null                # snap points to the trail-density ridge within +- metres; null: off
   ridge_rescore: false                # with ridge snapping: score x fraction of the points that found a ridge
   ridge_nearest_ratio: null           # with ridge snapping: the nearest peak of at least this x the highest; null: the highest
+  ridge_fill_gaps: false              # with ridge snapping: points without a ridge move with their line's snapped points
   spacing_penalty: null               # after NMS: score x exp(-penalty x unevenness of the point spacing); null: off
   tile_score_power: null              # after NMS: a tile's scores / (its top score)^power, 0 to 1; null: off
 

@@ -73,7 +73,7 @@ def load_checkpoint_config(ckpt_path: str | Path) -> tuple[dict[str, Any], dict[
 # Network arguments that only change inference-time post-processing, so a trained network may be run
 # with other values than it was trained with (``evaluate +inference.ridge_search_m=1.0``).
 INFERENCE_OPTIONS = ("nms_distance_m", "support_scale", "ridge_search_m", "ridge_rescore", "ridge_nearest_ratio",
-                     "spacing_penalty", "tile_score_power", "half_turn_ensemble", "half_turn_pair_m")
+                     "ridge_fill_gaps", "spacing_penalty", "tile_score_power", "half_turn_ensemble", "half_turn_pair_m")
 # GridSpec fields that only change how the input trails are read, not the grid's shape or meaning, so
 # they too may differ at inference: ``+inference.trail_interval_s=0.5`` thins a 10 Hz recording to the
 # simulation's sampling for a checkpoint trained before the setting existed.

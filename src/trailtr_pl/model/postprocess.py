@@ -96,7 +96,7 @@ def point_normals(lines_m: Tensor) -> Tensor:
 
 def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, *, search_m: float,
                   step_m: float = 0.1, min_density: float = 1e-3,
-                  nearest_ratio: float | None = None) -> tuple[Tensor, Tensor]:
+                  nearest_ratio: float | None = None, fill_gaps: bool = False) -> tuple[Tensor, Tensor]:
     """Move every point along its line's normal onto a direction-matched trail-density peak in a window.
 
     Args:
@@ -110,6 +110,10 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
             the local maximum nearest to the point among those at least r x the window's highest. On a
             road of parallel same-direction lanes the highest peak may belong to the next lane, and
             points of one line then snap to different lanes (a zigzag); the nearest one keeps the lane.
+        fill_gaps: a point that found no ridge takes the shift interpolated linearly between the nearest
+            points of its line that did (the nearest one's beyond the last), instead of staying put. A
+            line that lies a little further off at one end than the window reaches then moves as a whole
+            instead of bending back at the end; a line with no point on a ridge stays put.
     Returns:
         (B, Q, m, 2) the moved points, normalised; (B, Q, m) bool, True where a point found a ridge (the
         fraction of a line's points on a ridge is evidence that the line is a lane, used for rescoring).
@@ -144,7 +148,29 @@ def snap_to_ridge(grid: Tensor, points: Tensor, bins: int, tile_size_m: Tensor, 
     # far off to trust the guess): such points stay put, as do points without trail in their direction.
     on_ridge = (best > min_density) & (peak == inner)
     shift = torch.where(on_ridge, shift, torch.zeros_like(shift))
+    if fill_gaps:
+        shift = fill_along_line(shift, on_ridge)
     return (metres + shift[..., None] * normal) / tile_size_m, on_ridge
+
+
+def fill_along_line(values: Tensor, known: Tensor) -> Tensor:
+    """(..., m) values where ``known`` (..., m) bool, linearly interpolated along the last axis elsewhere.
+
+    Beyond the first or last known entry the nearest known value is repeated; a row with no known entry
+    keeps its values.
+    """
+    m = values.shape[-1]
+    index = torch.arange(m, device=values.device).expand_as(values)
+    # Nearest known index at or before each entry (-1: none), and at or after it (m: none).
+    before = torch.where(known, index, torch.full_like(index, -1)).cummax(dim=-1).values
+    after = torch.where(known, index, torch.full_like(index, m)).flip(-1).cummin(dim=-1).values.flip(-1)
+    has_before, has_after = before >= 0, after < m
+    left = values.gather(-1, before.clamp(min=0))
+    right = values.gather(-1, after.clamp(max=m - 1))
+    span = (after - before).clamp(min=1).to(values.dtype)
+    between = left + (right - left) * (index - before).to(values.dtype) / span
+    filled = torch.where(has_before & has_after, between, torch.where(has_before, left, right))
+    return torch.where(known | ~(has_before | has_after), values, filled)
 
 
 def rescore(scores: Tensor, support: Tensor, scale: float) -> Tensor:

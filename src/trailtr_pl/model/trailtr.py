@@ -79,6 +79,9 @@ class TrailTR(nn.Module):
         ridge_nearest_ratio: with ridge snapping, snap to the nearest density peak of at least this share
             of the window's highest instead of the highest (``snap_to_ridge(nearest_ratio=...)``); None:
             the highest.
+        ridge_fill_gaps: with ridge snapping, a point that found no ridge moves with its line's points
+            that did (the shift interpolated along the line) instead of staying put
+            (``snap_to_ridge(fill_gaps=True)``).
         spacing_penalty: at inference, after NMS, multiply each score by exp(-penalty x the coefficient of
             variation of the line's segment lengths) (``postprocess.rescore_spacing``); None: off.
         tile_score_power: at inference, after NMS, divide each tile's scores by its top score to this power
@@ -113,6 +116,7 @@ class TrailTR(nn.Module):
         ridge_search_m: float | None = None,
         ridge_rescore: bool = False,
         ridge_nearest_ratio: float | None = None,
+        ridge_fill_gaps: bool = False,
         spacing_penalty: float | None = None,
         tile_score_power: float | None = None,
         half_turn_ensemble: bool = False,
@@ -131,6 +135,7 @@ class TrailTR(nn.Module):
         self.ridge_search_m = None if ridge_search_m is None else float(ridge_search_m)
         self.ridge_rescore = bool(ridge_rescore)
         self.ridge_nearest_ratio = None if ridge_nearest_ratio is None else float(ridge_nearest_ratio)
+        self.ridge_fill_gaps = bool(ridge_fill_gaps)
         if self.ridge_nearest_ratio is not None and not 0.0 < self.ridge_nearest_ratio <= 1.0:
             raise ValueError(f"ridge_nearest_ratio must lie in (0, 1] (or be None), got {ridge_nearest_ratio}")
         self.spacing_penalty = None if spacing_penalty is None else float(spacing_penalty)
@@ -255,7 +260,8 @@ class TrailTR(nn.Module):
         if self.ridge_search_m is not None:
             outputs["pred_points"], on_ridge = snap_to_ridge(grid, outputs["pred_points"], self.direction_channels,
                                                              self.tile_metres, search_m=self.ridge_search_m,
-                                                             nearest_ratio=self.ridge_nearest_ratio)
+                                                             nearest_ratio=self.ridge_nearest_ratio,
+                                                             fill_gaps=self.ridge_fill_gaps)
             ridge_share = on_ridge.float().mean(-1) if self.ridge_rescore else None
         if "pred_logits" in outputs and (self.support_scale is not None or ridge_share is not None):
             scores = outputs["pred_logits"].squeeze(-1).sigmoid()
