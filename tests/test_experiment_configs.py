@@ -34,11 +34,12 @@ def test_the_quickstart_network_carries_its_inference_switches(compose_cfg, expe
     net = instantiate_with_grid(cfg.model.net, grid_from_config(cfg))
     assert isinstance(net, TrailTR) and net.half_turn_ensemble
     assert net.decoder_points == 10 and net.grid.num_points == 20
-    assert net.ridge_search_m == 1.25 and net.ridge_nearest_ratio == 0.3
+    assert net.ridge_search_m == 1.25 and net.ridge_nearest_ratio == 0.3 and net.ridge_fill_gaps
     profile_cfg = compose_cfg(["profile=quick"])
     profile_net = instantiate_with_grid(profile_cfg.model.net, grid_from_config(profile_cfg))
     assert not profile_net.half_turn_ensemble and profile_net.decoder_points == profile_net.grid.num_points
     assert profile_net.ridge_search_m == 2.0 and profile_net.ridge_nearest_ratio is None
+    assert not profile_net.ridge_fill_gaps
 
 
 def test_the_quickstart_trains_on_the_small_and_the_wide_towns_and_validates_on_the_small_ones(compose_cfg):

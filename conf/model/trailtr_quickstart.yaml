@@ -30,3 +30,9 @@ net:
   # training"). Off in the profile, like the ensemble.
   ridge_search_m: 1.25
   ridge_nearest_ratio: 0.3
+  # A point whose window finds no ridge (the line's end lies further off than the window reaches, or
+  # runs past the trails) takes the shift interpolated from its line's snapped points instead of
+  # staying put, so a line moves as a whole and its ends do not bend away. Chosen on the same 1,120
+  # training-town tiles: the fresh-clone seed-0 / seed-1 checkpoints of 2026-12-21, 41.7 / 42.3 ->
+  # 42.4 / 43.3 AP (README "Model and training"). Off in the profile, like the ensemble.
+  ridge_fill_gaps: true
