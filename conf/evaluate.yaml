@@ -9,7 +9,7 @@ defaults:
 task_name: evaluate
 ckpt: null
 # Inference-time post-processing of a learned checkpoint, overriding what it was trained with:
-# nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, spacing_penalty, tile_score_power, half_turn_ensemble (null switches one off), e.g. +inference.ridge_search_m=1.0
+# nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, ridge_fill_gaps, spacing_penalty, tile_score_power, half_turn_ensemble (null switches one off), e.g. +inference.ridge_search_m=1.0
 inference: {}
 split: val
 # Draw this many best and worst tiles (by per-tile AP) as PNGs into the run folder; 0 draws none.

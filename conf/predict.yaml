@@ -8,7 +8,7 @@ defaults:
 task_name: predict
 ckpt: null                 # a trailtr_pl.train checkpoint; null: build cfg.model.net (rule_based, or random weights)
 # Inference-time post-processing of a learned checkpoint, overriding what it was trained with:
-# nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, spacing_penalty, tile_score_power, half_turn_ensemble (null switches one off), e.g. +inference.ridge_search_m=1.0
+# nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, ridge_fill_gaps, spacing_penalty, tile_score_power, half_turn_ensemble (null switches one off), e.g. +inference.ridge_search_m=1.0
 inference: {}
 out: ???                   # map folder (lanes.geojson, tiles.json, map.png, summary.json)
 update: null               # an earlier map folder of the same area: only changed tiles are re-inferred

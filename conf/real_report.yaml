@@ -13,7 +13,7 @@ defaults:
 task_name: real_report
 ckpt: null
 # Inference-time post-processing of the checkpoint, overriding what it was trained with (as in evaluate):
-# nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, spacing_penalty, tile_score_power (null switches one off), e.g. +inference.ridge_search_m=1.0
+# nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, ridge_fill_gaps, spacing_penalty, tile_score_power (null switches one off), e.g. +inference.ridge_search_m=1.0
 inference: {}
 baseline_enabled: true     # false: the checkpoint alone
 # Each entry: a dataset preset of conf/dataset without a defaults list (av2, commonroad, nuscenes, nuplan, ...;
