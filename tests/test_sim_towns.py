@@ -219,3 +219,18 @@ def test_bremen_highway_town_builds_with_trails_on_its_lanes(tmp_path):
     assert check_successor_gaps(ds.lanes, tol_m=0.05) == []
     assert ds.trails["trail_id"].nunique() > 10
     assert share_on_matching_lanes(folder) >= 0.9
+
+
+def test_towns_built_two_at_a_time_equal_towns_built_one_by_one(tmp_path):
+    towns = [{"name": name, "sim_seed": seed, **TINY_TOWN} for name, seed in (("a", 1), ("b", 2), ("c", 3))]
+    folders = {}
+    for workers in (1, 2):
+        source = SimTownSource(towns=towns, sensor=SensorModel(name="ground_truth"), num_egos=3, duration_s=90.0,
+                               warmup_s=20.0, log=lambda line: None, workers=workers)
+        source.build(tmp_path / str(workers))
+        folders[workers] = tmp_path / str(workers)
+    for name in ("a", "b", "c"):
+        for file in ("trails.parquet", "lanes.geojson", "meta.json"):
+            assert (folders[1] / name / file).read_bytes() == (folders[2] / name / file).read_bytes(), (name, file)
+    with pytest.raises(ValueError, match="workers"):
+        SimTownSource(towns=towns, sensor=SensorModel(name="ground_truth"), workers=0)

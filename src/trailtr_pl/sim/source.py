@@ -10,6 +10,7 @@ import importlib.metadata
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -35,14 +36,17 @@ class SimTownSource:
             same road networks.
         town_defaults: keys every town gets unless it sets them (e.g. ``{"lefthand": true}``).
         ego_position_noise_m, ego_yaw_noise_rad: localisation noise of the egos' own trails.
-        log: progress printer (one line per town and stage).
+        log: progress printer (one line per town and stage; every line names its town).
+        workers: towns built at a time. SUMO runs as a subprocess and most of a town's time is spent
+            there, so two threads keep two cores busy; each town depends only on its own seeds, so the
+            folders are the same for any number of workers.
     """
 
     def __init__(self, *, towns: list[dict[str, Any]], sensor: SensorModel | dict[str, Any], num_egos: int = 20,
                  sensor_range_m: float = 50.0, duration_s: float = 900.0, warmup_s: float = 120.0,
                  seed: int = 0, town_defaults: dict[str, Any] | None = None,
                  ego_position_noise_m: float = 0.05, ego_yaw_noise_rad: float = 0.005,
-                 log: Callable[[str], None] | None = None) -> None:
+                 log: Callable[[str], None] | None = None, workers: int = 2) -> None:
         defaults = {"duration_s": duration_s, "warmup_s": warmup_s, **(town_defaults or {})}
         self.towns: list[TownSpec] = [town_from_dict(t, defaults) for t in towns]
         names = [t.name for t in self.towns]
@@ -59,14 +63,27 @@ class SimTownSource:
         self.ego_position_noise_m = ego_position_noise_m
         self.ego_yaw_noise_rad = ego_yaw_noise_rad
         self.log = log or _print_flush
+        if workers < 1:
+            raise ValueError(f"SimTownSource: workers must be at least 1, got {workers}")
+        self.workers = workers
 
     def build(self, out_dir: Path) -> None:
         out_dir = Path(out_dir)
-        for index, town in enumerate(self.towns, start=1):
+
+        def build_one(index: int, town: TownSpec) -> None:
             self.log(f"[sim] town {index}/{len(self.towns)}: {town.name} ({town.network.kind})")
             start = time.perf_counter()
             self.build_town(town, out_dir / town.name)
             self.log(f"[sim] {town.name}: done in {time.perf_counter() - start:.1f} s")
+
+        numbered = list(enumerate(self.towns, start=1))
+        if min(self.workers, len(numbered)) == 1:
+            for index, town in numbered:
+                build_one(index, town)
+            return
+        with ThreadPoolExecutor(max_workers=self.workers) as pool:
+            # list() re-raises the first town's error, after the running towns have finished
+            list(pool.map(lambda item: build_one(*item), numbered))
 
     def build_town(self, town: TownSpec, folder: Path) -> dict[str, float]:
         """Simulate, record and write one town's dataset folder; returns wall-clock seconds per stage."""
