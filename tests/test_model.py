@@ -281,8 +281,10 @@ def test_half_turn_ensemble_fuses_both_views_and_keeps_the_first_for_the_loss():
         first, out = plain(grid), ensemble(grid)
     assert out["pred_points"].shape == (2, 10, M, 2) and out["valid"].shape == (2, 10)
     assert out["valid"][:, :5].any(dim=1).all()
-    assert torch.equal(out["raw"]["pred_points"], first["pred_points"])
-    assert torch.equal(out["raw"]["pred_logits"], first["pred_logits"])
+    # The first view is the same computation in a larger batch: equal up to the kernel's summation order
+    # (exact on some CPUs, not on others).
+    assert torch.allclose(out["raw"]["pred_points"], first["pred_points"], atol=1e-5)
+    assert torch.allclose(out["raw"]["pred_logits"], first["pred_logits"], atol=1e-4)
     assert all(a["pred_points"].shape[0] == 2 for a in out["aux_outputs"])
     with pytest.raises(ValueError, match="score_head"):
         tiny(grid=grid_spec, half_turn_ensemble=True, score_head=False)
@@ -310,6 +312,7 @@ def test_paper_preset_keeps_the_paper_losses_and_the_quick_preset_the_new_switch
     assert paper.model.net.ridge_search_m is None and paper.model.net.support_scale is None
     assert quick.model.net.ridge_search_m == 1.25 and quick.model.net.ridge_rescore is True
     assert quick.model.net.ridge_nearest_ratio == 0.3 and paper.model.net.get("ridge_nearest_ratio") is None
+    assert quick.model.net.ridge_fill_gaps is True and paper.model.net.ridge_fill_gaps is False
     assert paper.model.net.ridge_rescore is False
     assert paper.model.net.spacing_penalty is None and paper.model.net.tile_score_power is None
     assert quick.model.net.spacing_penalty == 1.0 and quick.model.net.tile_score_power == 0.5
