@@ -76,14 +76,10 @@ class SimTownSource:
             self.build_town(town, out_dir / town.name)
             self.log(f"[sim] {town.name}: done in {time.perf_counter() - start:.1f} s")
 
-        numbered = list(enumerate(self.towns, start=1))
-        if min(self.workers, len(numbered)) == 1:
-            for index, town in numbered:
-                build_one(index, town)
-            return
-        with ThreadPoolExecutor(max_workers=self.workers) as pool:
-            # list() re-raises the first town's error, after the running towns have finished
-            list(pool.map(lambda item: build_one(*item), numbered))
+        # One worker builds the towns in order; list() re-raises the first town's error once the running
+        # towns have finished.
+        with ThreadPoolExecutor(max_workers=min(self.workers, len(self.towns))) as pool:
+            list(pool.map(build_one, range(1, len(self.towns) + 1), self.towns))
 
     def build_town(self, town: TownSpec, folder: Path) -> dict[str, float]:
         """Simulate, record and write one town's dataset folder; returns wall-clock seconds per stage."""
