@@ -15,7 +15,7 @@ defaults:
   - override /model: trailtr_quickstart  # trailtr_quick + the half-turn ensemble at inference
 
 trainer:
-  max_epochs: 6              # 1,200 steps of 4 tiles, so that a run fits 15 minutes on the slowest 2-core
-                             # CPU of these sessions (1,600 steps took 17 min 50 s on one; README "Quickstart")
+  max_epochs: 8              # 1,600 steps of 4 tiles: about 13 minutes on the slowest quiet 2-core CPU of
+                             # these sessions, with the model's 10 decoder points (README "Quickstart")
   check_val_every_n_epoch: ${trainer.max_epochs}  # validate once, at the end: a mid-run pass costs half a
                              # minute (`python -m trailtr_pl.bench learning` draws the learning curve)

@@ -1,6 +1,6 @@
 # @package _global_
-# The quickstart recipe on a longer schedule: 3,200 steps of 4 tiles (the quickstart's 1,200 x 2.7),
-# about 30 to 40 minutes on a quiet 2-core CPU. What the learning curve says more CPU time buys.
+# The quickstart recipe on twice its schedule: 3,200 steps of 4 tiles, about 30 minutes on a quiet
+# 2-core CPU. What the learning curve of the quickstart says more CPU time buys.
 #   python -m trailtr_pl.train experiment=quickstart_long
 defaults:
   - quickstart
