@@ -15,7 +15,8 @@ defaults:
   - override /model: trailtr_quickstart  # trailtr_quick + the half-turn ensemble at inference
 
 trainer:
-  max_epochs: 8              # 1,600 steps of 4 tiles: about 13 minutes on the slowest quiet 2-core CPU of
-                             # these sessions, with the model's 10 decoder points (README "Quickstart")
+  max_epochs: 8              # 1,600 steps of 4 tiles: 11 to 18 minutes on the 2-core CPUs of these sessions.
+                             # 1,200 / 1,400 steps (max_epochs 6 / 7) took 11-12 minutes, but one seed of two
+                             # fell below the tuned baseline on CommonRoad (README "Quickstart")
   check_val_every_n_epoch: ${trainer.max_epochs}  # validate once, at the end: a mid-run pass costs half a
                              # minute (`python -m trailtr_pl.bench learning` draws the learning curve)
