@@ -234,3 +234,18 @@ def test_towns_built_two_at_a_time_equal_towns_built_one_by_one(tmp_path):
             assert (folders[1] / name / file).read_bytes() == (folders[2] / name / file).read_bytes(), (name, file)
     with pytest.raises(ValueError, match="workers"):
         SimTownSource(towns=towns, sensor=SensorModel(name="ground_truth"), workers=0)
+
+
+def test_a_failing_town_stops_the_towns_not_yet_started(tmp_path):
+    towns = [{"name": name, "sim_seed": seed, **TINY_TOWN} for name, seed in (("a", 1), ("b", 2), ("c", 3))]
+    source = SimTownSource(towns=towns, sensor=SensorModel(name="ground_truth"), log=lambda line: None, workers=1)
+    started = []
+
+    def build_town(town, folder):
+        started.append(town.name)
+        raise RuntimeError(f"town {town.name} broke")
+
+    source.build_town = build_town
+    with pytest.raises(RuntimeError, match="town a broke"):
+        source.build(tmp_path)
+    assert started == ["a"]
