@@ -57,6 +57,13 @@ trail_randomisation:
   max_lateral_m: 3.0           # the shift (offset + wander) is clipped to +- this (m)
   position_jitter_m: [0.0, 0.0]      # per-trail std of isotropic per-point position noise (uniform, m)
   yaw_noise_deg: [0.0, 0.0]          # per-trail std of per-segment yaw noise (uniform, degrees)
+# Short recordings: this share of the augmented tiles keeps only the segments recorded within one time
+# window, log-uniform in `seconds`, centred on a random segment's start time (trailtr_pl.data.randomise).
+# Real scenes last seconds, a simulated town 15 minutes; the GT filter above then drops the lanes the
+# window leaves without evidence. Off here (probability 0).
+recording_window:
+  probability: 0.0
+  seconds: [8.0, 60.0]
 
 batch_size: 8
 num_workers: 4

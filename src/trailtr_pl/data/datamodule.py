@@ -25,7 +25,7 @@ from trailtr_pl.data.dataset import (
     prepare_trails,
     sample_seed,
 )
-from trailtr_pl.data.randomise import KEEP_SCALES, TrailRandomisation
+from trailtr_pl.data.randomise import KEEP_SCALES, RecordingWindow, TrailRandomisation
 from trailtr_pl.grid import GridSpec
 
 _STAGE_SPLITS = {"fit": ("train", "val"), "validate": ("val",), "test": ("test",), "predict": ("test",)}
@@ -71,6 +71,7 @@ class TrailDataModule(L.LightningDataModule):
         keep_fraction: Sequence[float] = (0.3, 1.0),
         keep_fraction_scale: str = "uniform",
         trail_randomisation: Mapping[str, object] | TrailRandomisation | None = None,
+        recording_window: Mapping[str, object] | RecordingWindow | None = None,
         tiles_per_epoch: int = 2000,
         val_stride_fraction: float = 1.0,
         rotate_eval_tiles: bool = False,
@@ -96,6 +97,9 @@ class TrailDataModule(L.LightningDataModule):
             trail_randomisation: the keys of ``randomise.TrailRandomisation`` (per-trail lateral offset and
                 wander, position jitter, yaw noise of the kept trails); None or all zero: off. Like
                 ``keep_fraction``, it applies to augmented training tiles only, never to validation/test.
+            recording_window: the keys of ``randomise.RecordingWindow``: a share of the augmented training
+                tiles keeps only the segments of a short time window, as a few seconds of recording would
+                give; None or probability 0: off.
             val_stride_fraction: stride of the validation/test tiling as a fraction of the tile size.
             rotate_eval_tiles: validation/test tiles turned by a random angle each (fixed by ``seed``)
                 instead of aligned with the map's axes; the fixed training tiles (``augment=False``) stay
@@ -126,6 +130,8 @@ class TrailDataModule(L.LightningDataModule):
         self.keep_fraction_scale = keep_fraction_scale
         self.trail_randomisation = TrailRandomisation.from_mapping(
             dict(trail_randomisation) if isinstance(trail_randomisation, Mapping) else trail_randomisation)
+        self.recording_window = RecordingWindow.from_mapping(
+            dict(recording_window) if isinstance(recording_window, Mapping) else recording_window)
         self.tiles_per_epoch = tiles_per_epoch
         self.val_stride_fraction = val_stride_fraction
         self.rotate_eval_tiles = bool(rotate_eval_tiles)
@@ -175,7 +181,8 @@ class TrailDataModule(L.LightningDataModule):
         if split == "train" and self.augment:
             return RandomTileDataset(sources, tiles_per_epoch=self.tiles_per_epoch, weights=weights,
                                      keep_fraction=self.keep_fraction, keep_scale=self.keep_fraction_scale,
-                                     randomise=self.trail_randomisation, seed=self.seed, **common)
+                                     randomise=self.trail_randomisation, window=self.recording_window,
+                                     seed=self.seed, **common)
         evaluation = split != "train"
         return GridTileDataset(sources, stride_fraction=self.val_stride_fraction if evaluation else 1.0,
                                rotate=evaluation and self.rotate_eval_tiles, seed=self.seed, **common)

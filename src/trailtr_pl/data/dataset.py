@@ -30,11 +30,13 @@ from torch.utils.data import Dataset
 
 from trailtr_pl.data.randomise import (
     KEEP_SCALES,
+    RecordingWindow,
     TrailRandomisation,
     TrailVertices,
     randomise_segments,
     sample_keep_fraction,
     trail_vertices,
+    window_mask,
 )
 from trailtr_pl.data.raster import RasterSettings, Segments, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.segment_index import SegmentIndex
@@ -125,12 +127,18 @@ def sample_seed(*keys: int) -> int:
 
 def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets: TargetSettings,
                   keep_fraction: float | None = None, rng: np.random.Generator | None = None,
-                  randomise: TrailRandomisation | None = None, meta: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The sample dict of one tile (module docstring); ``keep_fraction`` keeps that share of the tile's
-    trails, whole trails chosen by ``rng``; an active ``randomise`` then perturbs the kept trails (with
-    ``rng``, see ``randomise.randomise_segments``), and the segment query is padded by how far they can move."""
+                  randomise: TrailRandomisation | None = None, window: RecordingWindow | None = None,
+                  meta: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The sample dict of one tile (module docstring). An active ``window`` first keeps only the segments
+    recorded in a short time window (``randomise.window_mask``); ``keep_fraction`` then keeps that share
+    of the tile's trails, whole trails chosen by ``rng``; an active ``randomise`` then perturbs the kept
+    trails (with ``rng``, see ``randomise.randomise_segments``), and the segment query is padded by how
+    far they can move."""
     active = randomise is not None and randomise.active
     nearby = source.index.query(tile, pad_m=randomise.reach_m) if active else source.index.query(tile)
+    if window is not None and window.active and len(nearby):
+        assert rng is not None and source.segments.time is not None, "a recording window needs an rng and times"
+        nearby = nearby[window_mask(source.segments.time[nearby], rng, window)]
     if keep_fraction is not None and len(nearby):
         assert rng is not None, "keeping a random subset of trails needs an rng"
         trails = np.unique(source.segments.trail[nearby])
@@ -145,7 +153,8 @@ def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets
         segments = source.segments.take(nearby)
     raster, mask = rasterise_with_mask(segments, tile, **asdict(RasterSettings.of_grid(grid)))
     points, points_norm, truncated = _targets(source, tile, targets, grid.num_points)
-    if keep_fraction is not None and targets.min_kept_support_fraction is not None and len(points):
+    if (keep_fraction is not None or (window is not None and window.active)) \
+            and targets.min_kept_support_fraction is not None and len(points):
         supported = mask_support(points, mask, tile) >= targets.min_kept_support_fraction
         points, points_norm = points[supported], points_norm[supported]
     return {
@@ -245,7 +254,8 @@ class RandomTileDataset(Dataset):
     def __init__(self, sources: Sequence[PreparedTrails], *, grid: GridSpec, tiles_per_epoch: int,
                  weights: Sequence[float] | None = None, targets: TargetSettings = TargetSettings(),
                  keep_fraction: tuple[float, float] = (0.3, 1.0), keep_scale: str = "uniform",
-                 randomise: TrailRandomisation | None = None, rotate: bool = True, seed: int = 0) -> None:
+                 randomise: TrailRandomisation | None = None, window: RecordingWindow | None = None,
+                 rotate: bool = True, seed: int = 0) -> None:
         if not sources:
             raise ValueError("RandomTileDataset needs at least one dataset")
         self.sources = list(sources)
@@ -262,6 +272,7 @@ class RandomTileDataset(Dataset):
         if self.randomise is not None:
             for source in sources:
                 source.vertices()  # once here, not in every loader worker
+        self.window = window if window is not None and window.active else None
         self.weights = weights / weights.sum()
         self.tiles_per_epoch = int(tiles_per_epoch)
         self.grid, self.targets = grid, targets
@@ -286,4 +297,4 @@ class RandomTileDataset(Dataset):
         keep = sample_keep_fraction(rng, *self.keep_fraction, scale=self.keep_scale)
         meta = {"tile_index": item, "seed": seed, "epoch": epoch}
         return render_sample(source, tile, grid=self.grid, targets=self.targets, keep_fraction=keep, rng=rng,
-                             randomise=self.randomise, meta=meta)
+                             randomise=self.randomise, window=self.window, meta=meta)

@@ -12,6 +12,9 @@ still depends only on (seed, epoch, index). Nothing here knows about configs or 
 - ``lateral_displacement``: a per-trail constant offset plus a slow sinusoidal wander along the arc
   length, clipped to ``max_lateral_m``; positive towards the kerb (right in right-hand traffic, left
   in left-hand traffic), the sign convention of the report.
+- ``RecordingWindow`` / ``window_mask``: keep only the segments recorded within a short time window,
+  as if the tile came from a recording of a few seconds (real scenes last 10-20 s; a simulated town
+  runs for 15 minutes), so lanes are driven over part of their length only.
 - ``randomise_segments``: draws per-trail parameters (offset, wander, position-jitter level, yaw-noise
   level) and applies them to a subset of a dataset's segments.
 
@@ -50,6 +53,55 @@ def _range(name: str, value: tuple[float, float] | list[float], minimum: float =
     if not (lo > minimum if strict else lo >= minimum) or hi < lo:
         raise ValueError(f"{name} must satisfy {minimum} {'<' if strict else '<='} min <= max, got {value!r}")
     return lo, hi
+
+
+@dataclass(frozen=True)
+class RecordingWindow:
+    """A short recording cut from a long one (off by default).
+
+    probability: the share of tiles that keep only the segments recorded in one window.
+    seconds: the window's length, log-uniform in this range; its centre is the start time of one of
+        the tile's segments drawn uniformly, so a window always holds some traffic.
+    """
+
+    probability: float = 0.0
+    seconds: tuple[float, float] = (8.0, 60.0)
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.probability <= 1.0:
+            raise ValueError(f"recording window probability must lie in [0, 1], got {self.probability}")
+        object.__setattr__(self, "seconds", _range("recording window seconds", self.seconds, strict=True))
+
+    @classmethod
+    def from_mapping(cls, values: RecordingWindow | dict | None) -> RecordingWindow:
+        """From a config mapping (unknown keys are an error), an instance, or None (off)."""
+        if values is None:
+            return cls()
+        if isinstance(values, cls):
+            return values
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown recording window keys: {', '.join(sorted(unknown))}")
+        return cls(**values)
+
+    @property
+    def active(self) -> bool:
+        return self.probability > 0
+
+
+def window_mask(times: np.ndarray, rng: np.random.Generator, window: RecordingWindow) -> np.ndarray:
+    """(S,) bool: the segments (start times ``times`` (S,), s) inside one window drawn as ``window`` says.
+
+    Draws nothing when the window is off; otherwise one uniform number (is this tile windowed?) and, for
+    a windowed tile, its length and centre. All True when the tile is not windowed or has no segments.
+    """
+    keep = np.ones(len(times), dtype=bool)
+    if not window.active or len(times) == 0 or rng.uniform() >= window.probability:
+        return keep
+    lo, hi = window.seconds
+    length = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    centre = float(times[rng.integers(len(times))])
+    return (times >= centre - length / 2) & (times <= centre + length / 2)
 
 
 @dataclass(frozen=True)
@@ -258,4 +310,5 @@ def randomise_segments(segments: Segments, vertices: TrailVertices, index: np.nd
     yaw = subset.yaw
     if settings.yaw_noise:
         yaw = yaw + rng.standard_normal(count) * params.yaw_noise_rad[trail_of]
-    return Segments(xy[point_of[:count]], xy[point_of[count:]], yaw, subset.speed, subset.width, subset.trail)
+    return Segments(xy[point_of[:count]], xy[point_of[count:]], yaw, subset.speed, subset.width, subset.trail,
+                    subset.time)

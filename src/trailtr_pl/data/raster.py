@@ -72,6 +72,8 @@ class Segments:
     speed: np.ndarray  # (S,) float64 m/s
     width: np.ndarray  # (S,) float64 vehicle width, m
     trail: np.ndarray  # (S,) int64 index of the trail (into the dataset's trail ids)
+    # (S,) float64 time of each segment's start, s (None where no step needs it: map blocks)
+    time: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.speed)
@@ -79,7 +81,7 @@ class Segments:
     def take(self, index: np.ndarray) -> Segments:
         """The segments at ``index`` (int indices or bool mask)."""
         return Segments(self.start[index], self.end[index], self.yaw[index], self.speed[index],
-                        self.width[index], self.trail[index])
+                        self.width[index], self.trail[index], None if self.time is None else self.time[index])
 
 
 def segments_from_trails(trails: pd.DataFrame, *, min_speed_mps: float = 0.0,
@@ -121,7 +123,7 @@ def segments_from_trails(trails: pd.DataFrame, *, min_speed_mps: float = 0.0,
     if max_length_m is not None:
         keep &= length <= max_length_m
     segments = Segments(start[keep], end[keep], yaw[keep], speed[keep], width[keep],
-                        codes[first][keep].astype(np.int64))
+                        codes[first][keep].astype(np.int64), t[first][keep])
     return segments, np.asarray(trail_ids, dtype=object)
 
 
