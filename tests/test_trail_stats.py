@@ -386,3 +386,23 @@ def test_real_samples_av2_against_commonroad(compose_cfg):
     assert av2["stationary"]["mean"] > commonroad["stationary"]["mean"]  # parked cars around the AV2 ego
     assert [d["counts"]["trails"] for d in record["datasets"]] == [165, 203]  # as the README's table says
     assert record["comparison"][0]["ks"] >= record["comparison"][-1]["ks"]
+
+
+def test_gt_share_inside_the_trail_mask(tmp_path):
+    """Lanes driven end to end have their GT lines inside the trail mask; a lane driven over part of its
+    length keeps its GT (the support filter needs half of it) but that line lies partly outside."""
+    full = read_dataset(_road_dataset(tmp_path / "road"), derive=False)
+    v = measure_dataset(full, grid=PAPER_GRID).values
+    assert len(v["gt_in_trail_mask"]) == v["gt_lines_per_tile"].sum() > 0
+    assert np.all((v["gt_in_trail_mask"] >= 0) & (v["gt_in_trail_mask"] <= 1))
+    assert np.median(v["gt_in_trail_mask"]) > 0.9
+    np.testing.assert_array_equal(v["gt_mostly_in_trail_mask"], (v["gt_in_trail_mask"] >= 0.8).astype(float))
+    # Eastbound cars stop recording at x = 130 m: 65 % of the eastbound lane stays supported.
+    trails = full.trails
+    eastbound = trails["trail_id"].isin(["car0", "car2", "car4"])
+    cut = trails[~eastbound | (trails["x"] < 130.0)].reset_index(drop=True)
+    write_dataset(tmp_path / "half", full.meta, cut, full.lanes)
+    w = measure_dataset(read_dataset(tmp_path / "half", derive=False), grid=PAPER_GRID).values
+    assert w["gt_lines_per_tile"].sum() == v["gt_lines_per_tile"].sum()  # no GT line lost
+    assert w["gt_in_trail_mask"].min() < 0.2  # the tile beyond x = 130 m: its eastbound line has no trail
+    assert w["gt_mostly_in_trail_mask"].mean() < v["gt_mostly_in_trail_mask"].mean()

@@ -12,6 +12,9 @@ ground truth ``tile_targets`` of the support-filtered lanes). Statistics, pooled
 - per tile of the grid: moving trails, moving trail points and km driven per km of map lane in the
   tile (rows at >= ``data.min_speed_mps``, the ones the trail grid rasterises; tiles with at least
   ``min_tile_lane_m`` of lane), km of map lane, GT lines, and whether the tile has any GT line;
+- per GT line of those tiles: the share of its length inside the trail mask (the cells some trail
+  footprint covers, as the masked AP uses it), and whether that share is at least 80 %: short
+  recordings cover a lane over part of its length, yet its whole line stays a target;
 - per trail: duration, driven length and number of points; per pair of consecutive samples: the gap
   (time between them); per row: speed (the stored one, derived from positions where unknown), whether
   it is stationary (below ``stationary_speed_mps``), and the speed of the rows that are not;
@@ -71,6 +74,8 @@ STATISTICS: dict[str, tuple[str, str, str, str]] = {
     "lane_km_per_tile": ("map lane length per tile", "km", "tile", "values"),
     "gt_lines_per_tile": ("GT lines per tile", "", "tile", "values"),
     "tile_has_gt": ("tiles with GT", "share", "tile", "share"),
+    "gt_in_trail_mask": ("GT line length inside the trail mask", "share", "GT line", "values"),
+    "gt_mostly_in_trail_mask": ("GT lines at least 80 % inside the trail mask", "share", "GT line", "share"),
     "track_duration_s": ("track duration", "s", "trail", "values"),
     "track_length_m": ("track length (driven)", "m", "trail", "values"),
     "track_points": ("points per track", "", "trail", "values"),
@@ -393,7 +398,8 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
     """Every statistic of ``STATISTICS`` for one dataset read with ``read_dataset(path, derive=False)``
     (stored yaw/speed, NaN where unknown); lane-based ones only when it has lanes. ``grid``: the tiles and
     points per GT line."""
-    from trailtr_pl.data.dataset import GridTileDataset, TargetSettings, prepare_trails
+    from trailtr_pl.data.dataset import GridTileDataset, TargetSettings, mask_support, prepare_trails
+    from trailtr_pl.data.raster import rasterise_with_mask
     from trailtr_pl.data.targets import tile_targets
     from trailtr_pl.format import derive_motion
 
@@ -468,9 +474,21 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
         from tqdm import tqdm
 
         iterator = tqdm(tiles, desc=f"GT lines {dataset.meta.name}", unit="tile", leave=False)
-    gt = np.array([len(tile_targets(prepared.graph, tile, num_points=grid.num_points,
-                                    max_paths=targets.max_paths).points) for tile in iterator], dtype=np.float64)
+    gt, inside = [], []
+    for tile in iterator:
+        lines = tile_targets(prepared.graph, tile, num_points=grid.num_points, max_paths=targets.max_paths).points
+        gt.append(len(lines))
+        if len(lines):
+            # The trail mask as evaluation draws it (footprints, dilated by the smoothing); one direction
+            # channel and no speed suffice for the mask, at a sixth of the cost.
+            segments = prepared.segments.take(prepared.index.query(tile))
+            _, mask = rasterise_with_mask(segments, tile, bins=1, speed_channel=False, sigma=grid.sigma,
+                                          min_speed_mps=grid.min_speed_mps, min_footprint_m=grid.min_footprint_m)
+            inside.append(mask_support(np.asarray(lines), mask, tile))
+    gt = np.array(gt, dtype=np.float64)
     out.values["gt_lines_per_tile"] = gt
+    out.values["gt_in_trail_mask"] = np.concatenate(inside) if inside else np.zeros(0)
+    out.values["gt_mostly_in_trail_mask"] = (out.values["gt_in_trail_mask"] >= 0.8).astype(np.float64)
     out.values["tile_has_gt"] = (gt > 0).astype(np.float64)
     out.counts.update(tiles=len(tiles), lane_km=float(lane_m.sum() / 1000))
     return out
