@@ -17,7 +17,13 @@ from test_evaluate import checkpoint  # noqa: F401  (the tiny trained checkpoint
 from test_mapping_predict import _dataset
 from test_predict_outputs import _road
 from trailtr_pl.errors import ConfigError
-from trailtr_pl.real_report import pool_map_scores, real_report, recording_table, summary_table
+from trailtr_pl.real_report import (
+    coverage_table,
+    pool_map_scores,
+    real_report,
+    recording_table,
+    summary_table,
+)
 
 QUIET = ["progress=false", "logger=none"]
 
@@ -56,7 +62,11 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
         ("roads", "short", "checkpoint"), ("roads", "road", "checkpoint"), ("roads", "short", "rule-based"),
         ("roads", "road", "rule-based"), ("b", "road", "checkpoint"), ("b", "road", "rule-based")]
     assert summary_table(record["rows"]) in markdown and recording_table(record["recordings"]) in markdown
+    assert coverage_table(record["rows"]) in markdown and "Recall by trail coverage" in markdown
     rows = {(r["dataset"], r["model"]): r for r in record["rows"]}
+    for row in record["rows"]:  # every GT line lands in one coverage bucket
+        assert len(row["coverage"]) == 4 and sum(b["gt_lines"] for b in row["coverage"]) == row["num_gt"]
+        assert all(b["recall@1.5"] is None or b["recall@0.5"] <= b["recall@1.5"] for b in row["coverage"])
 
     # Tile AP: evaluate itself, with the same inference override; the baseline on the checkpoint's grid
     # (bins=4 and the small tiles it was trained with), which evaluate model=rule_based bins=4 also builds.

@@ -8,7 +8,13 @@ import torch
 
 from helpers import assert_samples_equal, two_small_towns
 from trailtr_pl.data.dataset import RandomTileDataset, TargetSettings, mask_support
-from trailtr_pl.data.randomise import RecordingWindow, TrailRandomisation, randomise_segments, trail_vertices, window_mask
+from trailtr_pl.data.randomise import (
+    RecordingWindow,
+    TrailRandomisation,
+    randomise_segments,
+    trail_vertices,
+    window_mask,
+)
 from trailtr_pl.data.raster import segments_from_trails
 from trailtr_pl.data.tiles import Tile
 from trailtr_pl.format import make_trails

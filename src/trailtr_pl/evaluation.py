@@ -14,6 +14,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -68,24 +69,38 @@ class TileScores:
     metrics: dict[str, float]
     by_dataset: dict[str, dict[str, float]] = field(default_factory=dict)
     ranked: list[tuple[float, dict[str, Any]]] = field(default_factory=list)
+    # With ``coverage``: per GT line, the share of it inside the trail mask and the Chamfer distance to
+    # the nearest prediction (``metrics.coverage``), both (G,) over every tile.
+    gt_coverage: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def score_tiles(net: nn.Module, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
                 max_tiles: int | None = None, keep_examples: bool = False, by_dataset: bool = False,
-                desc: str = "evaluate") -> TileScores:
+                coverage: bool = False, desc: str = "evaluate") -> TileScores:
     """The tile metric (``centerline_metric``) of ``net`` over the batches of ``loader``, stopping after
-    ``max_tiles`` tiles (None: all); ``by_dataset`` adds one metric per trail dataset the tiles come from."""
+    ``max_tiles`` tiles (None: all); ``by_dataset`` adds one metric per trail dataset the tiles come from,
+    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``)."""
     from tqdm import tqdm
+
+    from trailtr_pl.metrics.coverage import gt_coverage_and_nearest
 
     metric = centerline_metric(grid).to(device)
     per: dict[str, Any] = {}
     counts: dict[str, list[int]] = {}
     ranked: list[tuple[float, dict[str, Any]]] = []
+    shares: list[np.ndarray] = []
+    nearest: list[np.ndarray] = []
     seen = tiles_with_gt = 0
     with torch.no_grad():
         for batch in tqdm(loader, desc=desc, unit="batch"):
             preds, targets = batch_predictions(net, batch, grid, device)
             metric.update(preds, targets)
+            if coverage:
+                for pred, target in zip(preds, targets, strict=True):
+                    share, distance = gt_coverage_and_nearest(pred["lines"], target["lines"], target["mask"],
+                                                              grid.resolution_m)
+                    shares.append(share)
+                    nearest.append(distance)
             if keep_examples:
                 for i, (pred, target) in enumerate(zip(preds, targets, strict=True)):
                     ranked.append((tile_ap(pred, target), {"grid": batch["grid"][i].numpy(),
@@ -110,7 +125,10 @@ def score_tiles(net: nn.Module, loader: Iterable[dict[str, Any]], grid: GridSpec
     for name in sorted(per):
         by[name] = {k: float(v) for k, v in per[name].compute().items()}
         by[name]["tiles"], by[name]["tiles_with_gt"] = counts[name]
-    return TileScores(metrics=results, by_dataset=by, ranked=ranked)
+    gt_coverage = (np.concatenate(shares), np.concatenate(nearest)) if coverage and shares else None
+    if coverage and gt_coverage is None:
+        gt_coverage = (np.zeros(0), np.zeros(0))
+    return TileScores(metrics=results, by_dataset=by, ranked=ranked, gt_coverage=gt_coverage)
 
 
 def split_loader(cfg: Any, grid: GridSpec, split: str, prepare_fn: Callable[[], dict[str, list[Path]]], *,

@@ -164,6 +164,25 @@ def recording_table(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def coverage_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Markdown: one row per dataset and model, one column per coverage bucket (``n: recall@0.5 / @1.5``)."""
+    rows = [row for row in rows if row.get("coverage")]
+    if not rows:
+        return ""
+    buckets = rows[0]["coverage"]
+    names = [f"{100 * b['low']:.0f}–{100 * b['high']:.0f} %" for b in buckets]
+    lines = ["| dataset | model | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
+
+    def cell(bucket: Mapping[str, float]) -> str:
+        if not bucket["gt_lines"]:
+            return "0"
+        return f"{bucket['gt_lines']}: {bucket['recall@0.5']:.2f} / {bucket['recall@1.5']:.2f}"
+
+    for row in rows:
+        lines.append(f"| {row['dataset']} | {row['model']} | " + " | ".join(cell(b) for b in row["coverage"]) + " |")
+    return "\n".join(lines)
+
+
 def differences(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """Per dataset with both models: checkpoint minus baseline in AP (points) and map F1."""
     by = {(row["dataset"], row["model"]): row for row in rows}
@@ -184,6 +203,10 @@ def report_markdown(record: Mapping[str, Any]) -> str:
     parts = [f"# Real-data report ({record['split']} split)", "", summary_table(record["rows"])]
     if diff := differences(record["rows"]):
         parts += ["", *diff]
+    if coverage := coverage_table(record["rows"]):
+        parts += ["", "Recall by trail coverage: GT lines by the share of their length inside the trail mask, and the "
+                      "share of them with a predicted line (any score) within 0.5 m / 1.5 m Chamfer distance:", "",
+                  coverage]
     parts += ["", "Per recording:", "", recording_table(record["recordings"])]
     if record["map_errors"]:
         parts += ["", "Recordings without a map score:", *(f"- {e}" for e in record["map_errors"])]
@@ -287,6 +310,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
     from trailtr_pl.mapping.build import MapModel, build_maps, output_plan, settings_on_grid
     from trailtr_pl.mapping.map_score import metric_settings, score_map
     from trailtr_pl.mapping.store import safe_component
+    from trailtr_pl.metrics.coverage import coverage_recall
 
     began = time.perf_counter()
     split, names = _check_settings(cfg)
@@ -322,7 +346,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
             loader = split_loader(cfg, model.grid, split, lambda fs=dataset_folders: {split: list(fs)},
                                   name=entry.name)
             tiles = score_tiles(model.net.to(device), loader, model.grid, device=device, by_dataset=True,
-                                desc=f"real_report {where}")
+                                coverage=True, desc=f"real_report {where}")
             check_ground_truth(tiles.metrics, where=where)
             print(format_results(tiles.metrics, title=f"{where}, {int(tiles.metrics['tiles'])} tiles"))
             mapper = MapModel(net=model.net, model_id=model.model_id, device=device, progress=bool(cfg.progress),
@@ -344,7 +368,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
                     map_errors.append(f"{entry.name}/{name} ({model.label}): {error}")
                     print(f"[real_report] warning: no map score for {entry.name}/{name}: {error}")
             pooled = pool_map_scores(list(map_scores.values())) if map_scores else None
-            rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings)))
+            rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings),
+                                  coverage=coverage_recall(*tiles.gt_coverage)))
             for name in recordings:
                 if name in tiles.by_dataset:
                     recording_rows.append(score_row(entry.name, model.label, tiles.by_dataset[name],
