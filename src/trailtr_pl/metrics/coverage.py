@@ -21,15 +21,15 @@ COVERAGE_EDGES = (0.0, 0.5, 0.8, 0.95)  # lower edges of the buckets; the last o
 RECALL_THRESHOLDS_M = (0.5, 1.5)
 
 
-def share_inside_mask(lines: Tensor, mask: Tensor, resolution_m: float, *, num_points: int = 100) -> Tensor:
+def share_inside_mask(lines: Tensor, mask: Tensor, resolution_m: float, *, sample_points: int = 100) -> Tensor:
     """(M,) share of each (M, P, 2) tile-metre line's arc length inside ``mask`` (H, W) bool, row 0 = lowest y.
 
-    The line is resampled at ``num_points`` equally spaced arc lengths and each sample counts alike.
+    The line is resampled at ``sample_points`` equally spaced arc lengths and each sample counts alike.
     """
     if len(lines) == 0:
         return lines.new_zeros(0)
     height, width = mask.shape
-    points = resample_polylines(lines.double(), num_points)
+    points = resample_polylines(lines.double(), sample_points)
     col = torch.floor((points[..., 0] + width * resolution_m / 2) / resolution_m).long()
     row = torch.floor((points[..., 1] + height * resolution_m / 2) / resolution_m).long()
     inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
@@ -38,15 +38,15 @@ def share_inside_mask(lines: Tensor, mask: Tensor, resolution_m: float, *, num_p
     return hit.float().mean(-1)
 
 
-def nearest_chamfer(gt: Tensor, pred: Tensor, *, num_points: int = 100) -> Tensor:
+def nearest_chamfer(gt: Tensor, pred: Tensor, *, sample_points: int = 100) -> Tensor:
     """(M,) Chamfer distance from each (M, P, 2) GT line to its nearest (N, P', 2) predicted line (inf: none)."""
     if len(gt) == 0:
         return gt.new_zeros(0)
     if len(pred) == 0:
         return gt.new_full((len(gt),), float("inf"))
-    a = resample_polylines(gt.double(), num_points)  # (M, S, 2)
-    b = resample_polylines(pred.double(), num_points)  # (N, S, 2)
-    d = torch.cdist(a.reshape(1, -1, 2), b.reshape(1, -1, 2))[0].view(len(a), num_points, len(b), num_points)
+    a = resample_polylines(gt.double(), sample_points)  # (M, S, 2)
+    b = resample_polylines(pred.double(), sample_points)  # (N, S, 2)
+    d = torch.cdist(a.reshape(1, -1, 2), b.reshape(1, -1, 2))[0].view(len(a), sample_points, len(b), sample_points)
     gt_to_pred = d.min(dim=3).values.mean(dim=1)  # (M, N)
     pred_to_gt = d.min(dim=1).values.mean(dim=2)  # (M, N)
     return ((gt_to_pred + pred_to_gt) / 2).min(dim=1).values
