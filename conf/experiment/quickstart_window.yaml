@@ -14,7 +14,9 @@
 # Seeds 0 / 1: organic_5 43.3 / 41.6 AP (quickstart 46.1 / 46.5), AV2 20.5 / 19.0 (22.9 / 21.1),
 # CommonRoad 21.3 / 20.2 (22.0 / 21.8). It finds more of the partly covered CommonRoad lines (50-80 %
 # inside the mask: 42-45 % within 1.5 m, against 26 %) but fewer of the covered ones. With
-# data.recording_window.probability=0.2 (seed 0): 44.8 / 22.5 / 21.4.
+# data.recording_window.probability=0.2 (seed 0): 44.8 / 22.5 / 21.4. At 3,200 steps
+# (trainer.max_epochs=16 trainer.check_val_every_n_epoch=8, seed 0): 48.0 / 25.5 / 24.7, against
+# quickstart_long's 50.9 / 23.5 / 23.2: the best real-data AP so far, one seed.
 defaults:
   - quickstart
 
