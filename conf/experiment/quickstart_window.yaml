@@ -16,7 +16,7 @@
 # inside the mask: 42-45 % within 1.5 m, against 26 %) but fewer of the covered ones. With
 # data.recording_window.probability=0.2 (seed 0): 44.8 / 22.5 / 21.4. At 3,200 steps
 # (trainer.max_epochs=16 trainer.check_val_every_n_epoch=8, seed 0): 48.0 / 25.5 / 24.7, against
-# quickstart_long's 50.9 / 23.5 / 23.2: the best real-data AP so far, one seed.
+# quickstart_long's 50.9 / 23.5 / 23.2; seed 1: 47.3 / 25.0 / 24.5. The best real-data AP so far.
 defaults:
   - quickstart
 
