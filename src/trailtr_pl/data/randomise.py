@@ -25,6 +25,7 @@ from trails that sit off it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -55,6 +56,18 @@ def _range(name: str, value: tuple[float, float] | list[float], minimum: float =
     return lo, hi
 
 
+def _settings_from_mapping(cls: type, values: Any, what: str) -> Any:
+    """``cls`` from a config mapping (unknown keys are an error naming ``what``), an instance, or None (off)."""
+    if values is None:
+        return cls()
+    if isinstance(values, cls):
+        return values
+    unknown = set(values) - set(cls.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"unknown {what} keys: {', '.join(sorted(unknown))}")
+    return cls(**values)
+
+
 @dataclass(frozen=True)
 class RecordingWindow:
     """A short recording cut from a long one (off by default).
@@ -75,14 +88,7 @@ class RecordingWindow:
     @classmethod
     def from_mapping(cls, values: RecordingWindow | dict | None) -> RecordingWindow:
         """From a config mapping (unknown keys are an error), an instance, or None (off)."""
-        if values is None:
-            return cls()
-        if isinstance(values, cls):
-            return values
-        unknown = set(values) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown recording window keys: {', '.join(sorted(unknown))}")
-        return cls(**values)
+        return _settings_from_mapping(cls, values, "recording window")
 
     @property
     def active(self) -> bool:
@@ -145,14 +151,7 @@ class TrailRandomisation:
     @classmethod
     def from_mapping(cls, values: TrailRandomisation | dict | None) -> TrailRandomisation:
         """From a config mapping (unknown keys are an error), an instance, or None (all off)."""
-        if values is None:
-            return cls()
-        if isinstance(values, cls):
-            return values
-        unknown = set(values) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown trail randomisation keys: {', '.join(sorted(unknown))}")
-        return cls(**values)
+        return _settings_from_mapping(cls, values, "trail randomisation")
 
     @property
     def lateral(self) -> bool:
