@@ -1,0 +1,30 @@
+# sim_organic_plus_wide with the training towns recorded at three sampling rates: 10 Hz (step 0.1 s), 5 Hz
+# (0.2 s) and 2 Hz (0.5 s, the other presets' rate), in a 3 : 3 : 2 split of the eight towns. Why
+# (issue 15, trail statistics): the gap between consecutive samples is the one statistic the 0.5 s towns
+# do not cover at all (0 % of the real gaps inside the simulated p1-p99): AV2 and CommonRoad's NGSIM
+# scenes record at 10 Hz, CommonRoad's inD and MONA scenes at 5 Hz, nuScenes' keyframes at 2 Hz. Finer
+# sampling cuts a trail into shorter segments; the organic_5 validation town re-simulated at 0.1 s scored
+# 49.3 AP with the quickstart model trained at 0.5 s (46.1 at 0.5 s), so the rate itself is no obstacle,
+# but a model should have seen the segment lengths it is given. Validation and test stay at 0.5 s, so
+# organic_5 scores compare with every other preset.
+defaults:
+  - sim_organic_plus_wide
+  - _self_
+
+name: sim_organic_plus_wide_rates
+organic:
+  splits:
+    train:
+      towns:
+        - {name: organic_1, network_seed: 1, network: {kind: random, iterations: 60}, simulation: {step_s: 0.1}}
+        - {name: organic_2, network_seed: 2, network: {kind: random, iterations: 60}, simulation: {step_s: 0.2}}
+        - {name: organic_3, network_seed: 3, network: {kind: random, iterations: 60, min_distance_m: 100.0}}
+        - {name: organic_4, network_seed: 4, network: {kind: random, iterations: 50, on_grid: true}, simulation: {step_s: 0.1}}
+wide:
+  splits:
+    train:
+      towns:
+        - {name: organic_wide_1, network_seed: 1, network: {kind: random, iterations: 60, road_types: wide}, simulation: {step_s: 0.2}}
+        - {name: organic_wide_2, network_seed: 2, network: {kind: random, iterations: 60, road_types: wide}, simulation: {step_s: 0.1}}
+        - {name: organic_wide_3, network_seed: 3, network: {kind: random, iterations: 60, min_distance_m: 100.0, road_types: wide}}
+        - {name: organic_wide_4, network_seed: 4, network: {kind: random, iterations: 50, on_grid: true, road_types: wide}, simulation: {step_s: 0.2}}
