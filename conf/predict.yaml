@@ -17,6 +17,7 @@ region: null               # "k/n": build region k of n (block columns)
 merge: null                # list of region folders to merge into `out` (no inference)
 stride_fraction: 0.5       # tile stride as a fraction of the tile size
 score_threshold: 0.15        # lines scoring below are not mapped (chosen on the validation town for the quickstart model, see README)
+min_support_fraction: null # a lane piece stays only if trails drive this share of its length in its direction; null: off
 block_m: 240.0             # stitching block side (memory of one stitch)
 batch_size: 8
 trail_chunk_rows: 200000   # trails.parquet is streamed in chunks of this many rows (about 1 KB each in memory)

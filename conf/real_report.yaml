@@ -29,6 +29,7 @@ paths:
 map:                       # predict's settings (conf/predict.yaml), the same for both models
   stride_fraction: 0.5
   score_threshold: 0.15    # predict's default, chosen on the validation town (README, "Whole-area maps")
+  min_support_fraction: null  # predict's trail-support filter of lane pieces (null: off)
   block_m: 240.0
   batch_size: 8
   trail_chunk_rows: 200000

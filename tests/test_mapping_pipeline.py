@@ -113,3 +113,32 @@ def test_update_touching_one_spot_leaves_far_lanes_byte_identical(tmp_path: Path
     far_new = [line for line in new_text if '"id": "b0_' in line or '"id": "b1_' in line]
     assert far_old and far_old == far_new
     assert old_text != new_text
+
+
+def test_trail_support_filter_drops_an_undriven_line_from_the_map(tmp_path: Path) -> None:
+    import dataclasses
+
+    import pytest
+
+    from trailtr_pl.mapping.stitch import StitchSettings
+
+    road = _road()
+    crossing = Lane("crossing", "lane", np.array([[250.0, -20.0], [250.0, 25.0]]))  # drawn, never driven
+    segments, index = _trails(road)
+    hashes = plan_hashes(segments, index, SETTINGS.tiling)
+    filtered = dataclasses.replace(SETTINGS, stitch=StitchSettings(min_support_fraction=0.5))
+
+    def build(name: str, settings: MapSettings, **kwargs) -> list[Lane]:
+        build_map(hashes=hashes, predictor=_perfect_predictor(road + [crossing]), settings=settings,
+                  out_dir=tmp_path / name, model_id="perfect", progress=False, **kwargs)
+        return read_lanes(tmp_path / name / "lanes.geojson")
+
+    def crosses(lanes: list[Lane]) -> bool:
+        return any(np.ptp(lane.points[:, 1]) > 10 and abs(lane.points[:, 0].mean() - 250.0) < 1 for lane in lanes)
+
+    assert crosses(build("plain", SETTINGS))
+    lanes = build("filtered", filtered, block_segments=lambda block: (segments.start, segments.end))
+    assert not crosses(lanes)
+    assert map_metrics(lanes, road)["recall"] > 0.9
+    with pytest.raises(ValueError, match="block_segments"):
+        build("no_segments", filtered)

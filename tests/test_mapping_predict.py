@@ -61,6 +61,24 @@ def test_predict_rule_based_writes_a_valid_map(tmp_path: Path) -> None:
     GlobalHydra.instance().clear()
 
 
+def test_predict_with_the_trail_support_filter(tmp_path: Path) -> None:
+    from trailtr_pl import evaluate_map, predict
+
+    data = _dataset(tmp_path / "road")
+    out = tmp_path / "map"
+    cfg = _compose("predict", ["model=rule_based", "dataset=folder", f"dataset.path={data}", f"out={out}",
+                               "min_support_fraction=0.7", "progress=false", f"paths.log_dir={tmp_path / 'logs'}",
+                               "logger=none"])
+    [summary] = predict.run(cfg)
+    assert summary["lanes"] > 0
+    assert json.loads((out / "tiles.json").read_text())["settings"]["stitch"]["min_support_fraction"] == 0.7
+    cfg = _compose("evaluate_map", [f"pred={out}", f"gt={data}", f"out={tmp_path / 'm.json'}",
+                                    f"paths.log_dir={tmp_path / 'logs'}"])
+    scores = evaluate_map.run(cfg)
+    assert scores["precision"] > 0.5 and scores["recall"] > 0.5
+    GlobalHydra.instance().clear()
+
+
 def test_recall_counts_only_driven_lanes_by_default(tmp_path: Path) -> None:
     """A GT lane that no trail drives is not held against the map's recall (but supported_only=false does)."""
     from trailtr_pl import evaluate_map

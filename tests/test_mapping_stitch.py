@@ -84,3 +84,35 @@ def test_clipping_to_blocks_partitions_a_lane() -> None:
 def test_cluster_points_is_single_linkage() -> None:
     labels = cluster_points(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [10.0, 0.0]]), 1.2)
     assert labels[0] == labels[1] == labels[2] != labels[3]
+
+
+def _driven(line: np.ndarray, lateral_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Trail segments driving along ``line`` (K, 2), shifted ``lateral_m`` to its left: (K-1, 2) starts, ends."""
+    shifted = line + [0.0, lateral_m]
+    return shifted[:-1], shifted[1:]
+
+
+def test_trail_support_filter_keeps_driven_pieces_and_drops_crossing_and_reversed_ones() -> None:
+    road = _line(0.0, 60.0, n=61)
+    segments = _driven(road, lateral_m=0.6)  # drivers off centre, within half a lane
+    crossing = np.array([[30.0, -10.0], [30.0, 10.0]])  # across the road: trails nearby, none along it
+    reversed_road = road[::-1] + [0.0, 0.2]  # on the road, against its traffic
+    settings = StitchSettings(min_support_fraction=0.5)
+    pieces = stitch_block([road, crossing, reversed_road], [0.9, 0.8, 0.7], settings=settings, segments=segments)
+    assert len(pieces) == 1
+    assert pieces[0][0, 0] < pieces[0][-1, 0] and np.abs(pieces[0][:, 1]).max() < 0.5
+    # Off, everything the scores keep stays.
+    assert len(stitch_block([road, crossing, reversed_road], [0.9, 0.8, 0.7])) == 3
+    # Trails 2.5 m to the side belong to the neighbouring lane: they do not support this one.
+    assert stitch_block([road], [0.9], settings=settings, segments=_driven(road, lateral_m=2.5)) == []
+
+
+def test_trail_support_filter_measures_the_supported_share_of_each_piece() -> None:
+    road = _line(0.0, 40.0, n=41)
+    # Trails over the first 24 m of the 40 m piece; they support it up to the 1.75 m radius past their end,
+    # so the 1 m samples up to 25.75 m (26 of 40: 65 %).
+    segments = _driven(road[:25])
+    assert len(stitch_block([road], [0.9], settings=StitchSettings(min_support_fraction=0.6), segments=segments)) == 1
+    assert stitch_block([road], [0.9], settings=StitchSettings(min_support_fraction=0.7), segments=segments) == []
+    with pytest.raises(ValueError, match="trail segments"):
+        stitch_block([road], [0.9], settings=StitchSettings(min_support_fraction=0.5))

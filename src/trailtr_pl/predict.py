@@ -31,7 +31,8 @@ from trailtr_pl.mapping.pipeline import MapSettings, merge_regions
 def map_settings(cfg: Any, grid: GridSpec) -> MapSettings:
     """The map pipeline's settings: the network's grid and the ``predict`` config's tiling and stitching."""
     return settings_on_grid(grid, stride_fraction=float(cfg.stride_fraction), block_m=float(cfg.block_m),
-                            score_threshold=float(cfg.score_threshold), batch_size=int(cfg.batch_size))
+                            score_threshold=float(cfg.score_threshold), batch_size=int(cfg.batch_size),
+                            min_support_fraction=cfg.get("min_support_fraction"))
 
 
 def map_model(cfg: Any, *, device: Any, progress: bool) -> MapModel:

@@ -238,7 +238,7 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
     """The checks that need no data: split, datasets, models, map and metric settings."""
     from omegaconf import OmegaConf
 
-    from trailtr_pl.settings import boolean, check_grid, check_loader, choice, integer, number
+    from trailtr_pl.settings import boolean, check_grid, check_loader, choice, fraction, integer, number
 
     check_grid(cfg)
     check_loader(cfg)
@@ -257,6 +257,7 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
     number(cfg, "baseline.grid_sigma", minimum=0.0, allow_none=True)
     number(cfg, "map.stride_fraction", minimum=0.0, strict=True)
     number(cfg, "map.score_threshold", minimum=0.0)
+    fraction(cfg, "map.min_support_fraction", allow_none=True)
     number(cfg, "map.block_m", minimum=0.0, strict=True)
     integer(cfg, "map.batch_size", minimum=1)
     integer(cfg, "map.trail_chunk_rows", minimum=1)
@@ -353,7 +354,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
                               settings=settings_on_grid(model.grid, stride_fraction=float(cfg.map.stride_fraction),
                                                         block_m=float(cfg.map.block_m),
                                                         score_threshold=float(cfg.map.score_threshold),
-                                                        batch_size=int(cfg.map.batch_size)))
+                                                        batch_size=int(cfg.map.batch_size),
+                                                        min_support_fraction=cfg.map.get("min_support_fraction")))
             maps_root = output_dir / "maps" / safe_component(entry.name) / safe_component(model.label)
             plan = output_plan(list(recordings.values()), out=maps_root, subfolders=True)
             print(f"[real_report] {where}: maps of {len(plan)} recordings -> {maps_root}")

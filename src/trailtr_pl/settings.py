@@ -52,6 +52,14 @@ def number(cfg: Any, key: str, *, minimum: float | None = None, strict: bool = F
     return float(value)
 
 
+def fraction(cfg: Any, key: str, *, allow_none: bool = False) -> float | None:
+    """A number in [0, 1] (a share)."""
+    value = number(cfg, key, minimum=0.0, allow_none=allow_none)
+    if value is not None and value > 1.0:
+        raise ConfigError(f"{key}={value!r}: expected a share between 0 and 1{' or null' if allow_none else ''}")
+    return value
+
+
 def boolean(cfg: Any, key: str) -> bool:
     value = _raw(cfg, key)
     if not isinstance(value, bool):
@@ -111,6 +119,7 @@ def check_predict(cfg: Any) -> None:
     check_split(cfg)
     number(cfg, "stride_fraction", minimum=0.0, strict=True)
     number(cfg, "score_threshold", minimum=0.0)
+    fraction(cfg, "min_support_fraction", allow_none=True)
     number(cfg, "block_m", minimum=0.0, strict=True)
     integer(cfg, "batch_size", minimum=1)
     integer(cfg, "trail_chunk_rows", minimum=1)

@@ -138,25 +138,47 @@ def lane_support_fractions(
     max_segment_m: float = 30.0,
 ) -> np.ndarray:
     """(L,) length share of each lane supported by trails moving in its direction (see module doc)."""
-    fractions = np.zeros(len(lanes))
     if len(lanes) == 0:
-        return fractions
-    samples = sample_polylines([lane.points for lane in lanes], sample_step_m)
-    half_width = lane_half_widths(lanes, default_lane_width_m=default_lane_width_m)
+        return np.zeros(0)
     seg_start, seg_end = trail_segments(trails, min_speed_mps=min_speed_mps, max_segment_m=max_segment_m)
+    return polyline_support_fractions(
+        [lane.points for lane in lanes],
+        lane_half_widths(lanes, default_lane_width_m=default_lane_width_m),
+        seg_start,
+        seg_end,
+        yaw_tolerance_deg=yaw_tolerance_deg,
+        sample_step_m=sample_step_m,
+    )
+
+
+def polyline_support_fractions(
+    polylines: Sequence[np.ndarray],
+    half_widths: np.ndarray,
+    seg_start: np.ndarray,
+    seg_end: np.ndarray,
+    *,
+    yaw_tolerance_deg: float = 30.0,
+    sample_step_m: float = 1.0,
+) -> np.ndarray:
+    """(L,) length share of each directed polyline (K_i, 2) supported by the moving segments (S, 2) -> (S, 2)
+    within its half width (L,) and heading within the tolerance (the rule of the module docstring)."""
+    if len(polylines) == 0:
+        return np.zeros(0)
+    samples = sample_polylines(list(polylines), sample_step_m)
     supported = sample_support(
         samples.xy,
         samples.heading,
-        half_width[samples.owner],
+        np.asarray(half_widths, dtype=np.float64)[samples.owner],
         seg_start,
         seg_end,
         yaw_tolerance_rad=np.deg2rad(yaw_tolerance_deg),
     )
-    total = np.bincount(samples.owner, weights=samples.weight, minlength=len(lanes))
-    covered = np.bincount(samples.owner, weights=samples.weight * supported, minlength=len(lanes))
-    # A zero-length lane has one sample of zero weight: its share is that sample's verdict.
-    point_lane = np.bincount(samples.owner, weights=supported, minlength=len(lanes)) > 0
-    return np.where(total > 0, covered / np.where(total > 0, total, 1.0), point_lane.astype(np.float64))
+    count = len(polylines)
+    total = np.bincount(samples.owner, weights=samples.weight, minlength=count)
+    covered = np.bincount(samples.owner, weights=samples.weight * supported, minlength=count)
+    # A zero-length line has one sample of zero weight: its share is that sample's verdict.
+    point_line = np.bincount(samples.owner, weights=supported, minlength=count) > 0
+    return np.where(total > 0, covered / np.where(total > 0, total, 1.0), point_line.astype(np.float64))
 
 
 def filter_supported_lanes(

@@ -9,6 +9,7 @@ trails into per-block segment files and running ``pipeline.build_map`` over them
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,13 +40,16 @@ class MapModel:
 
 
 def settings_on_grid(grid: GridSpec, *, stride_fraction: float, block_m: float, score_threshold: float,
-                     batch_size: int) -> MapSettings:
+                     batch_size: int, min_support_fraction: float | None = None) -> MapSettings:
     """The map pipeline's settings on ``grid`` from plain values (``predict.map_settings`` reads them from
     its config): tiles at ``stride_fraction`` of the tile size, stitching blocks of ``block_m``, lines
-    scoring below ``score_threshold`` left out, ``batch_size`` tiles per forward pass."""
+    scoring below ``score_threshold`` left out, lane pieces with trail support on less than
+    ``min_support_fraction`` of their length left out (None: no such filter), ``batch_size`` tiles per
+    forward pass."""
     tiling = MapTiling.of_grid(grid, stride_fraction=stride_fraction, block_m=block_m)
-    return MapSettings(grid=grid, tiling=tiling, stitch=StitchSettings(score_threshold=score_threshold),
-                       graph=GraphSettings(), batch_size=batch_size)
+    stitch = StitchSettings(score_threshold=score_threshold,
+                            min_support_fraction=None if min_support_fraction is None else float(min_support_fraction))
+    return MapSettings(grid=grid, tiling=tiling, stitch=stitch, graph=GraphSettings(), batch_size=batch_size)
 
 
 def output_plan(folders: list[Path], *, out: Path, update: Path | None = None,
@@ -108,6 +112,15 @@ def build_folder(model: MapModel, blocks: Any, out: Path, update: Path | None,
 
     tiling = model.settings.tiling
     predictor = BlockedTilePredictor(net=model.net, blocks=blocks, tiling=tiling, grid=model.grid, device=model.device)
+    support = model.settings.stitch
+    # A segment that passes within the support radius of a block's pieces starts at most its own length
+    # plus that radius outside the block.
+    reach_blocks = max(1, math.ceil((blocks.max_length_m + support.support_half_width_m + 1.0) / blocks.block_m))
+
+    def block_segments(block: Any) -> tuple[Any, Any]:
+        segments, _ = blocks.neighbourhood(block, reach_blocks)
+        return segments.start, segments.end
+
     return build_map(hashes=blocks.tile_hashes(tiling), predictor=predictor, settings=model.settings, out_dir=out,
                      model_id=model.model_id, previous=update, region=region, progress=model.progress,
-                     render=density_renderer(blocks))
+                     render=density_renderer(blocks), block_segments=block_segments)

@@ -64,6 +64,7 @@ from trailtr_pl.mapping.tiling import (
 )
 
 Predictor = Callable[[Sequence[Tile]], list[TilePrediction]]
+SegmentsOfBlock = Callable[[Block], tuple[np.ndarray, np.ndarray]]
 FORMAT = MAP_FORMAT
 
 
@@ -107,7 +108,8 @@ def plan_hashes(segments: Segments, index: Any, tiling: MapTiling) -> dict[str, 
 
 def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSettings, out_dir: str | Path,
               model_id: str, previous: str | Path | None = None, region: tuple[int, int] = (0, 1),
-              progress: bool = True, render: Callable[[list[Lane], Path], None] | None = None) -> dict[str, Any]:
+              progress: bool = True, render: Callable[[list[Lane], Path], None] | None = None,
+              block_segments: SegmentsOfBlock | None = None) -> dict[str, Any]:
     """Write the map folder ``out_dir`` (atomically) and return its summary.
 
     Args:
@@ -118,6 +120,8 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
         previous: an earlier map folder of the same area to update.
         region: (k, n) to build only region k of n (see the module docstring).
         render: optional ``render(lanes, png_path)``.
+        block_segments: block -> the moving trail segments ((S, 2) starts, (S, 2) ends) that can reach it;
+            needed by the stitch settings' trail-support filter (``min_support_fraction``).
     """
     started = time.perf_counter()
     tiling, out_dir = settings.tiling, check_map_target(out_dir)
@@ -142,7 +146,9 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
                  or any(k in changed for k in block_inputs(b, by_block, tiling))
                  or any(tiling.tile_touches_block(tiling.tile(k), b) for k in removed)]
         stitch_started = time.perf_counter()
-        _stitch_pass(own, set(dirty), by_block, settings, previous, staging)
+        if settings.stitch.min_support_fraction is not None and block_segments is None:
+            raise ValueError("the stitch settings filter pieces by trail support: build_map needs block_segments")
+        _stitch_pass(own, set(dirty), by_block, settings, previous, staging, block_segments)
         stitch_s = time.perf_counter() - stitch_started
         lanes = _write_graph(own, settings, staging)
         write_json(staging / "tiles.json", {"settings": fingerprint, "region": list(region),
@@ -185,7 +191,7 @@ def _inference_pass(needed: list[str], changed: set[str], by_block: dict[Block, 
 
 
 def _stitch_pass(own: list[Block], dirty: set[Block], by_block: dict[Block, list[str]], settings: MapSettings,
-                 previous: Path | None, staging: Path) -> None:
+                 previous: Path | None, staging: Path, block_segments: SegmentsOfBlock | None = None) -> None:
     cache: dict[Block, dict[str, TilePrediction]] = {}
     for block in own:
         target = staging / "pieces" / f"{block_name(block)}.npz"
@@ -203,7 +209,9 @@ def _stitch_pass(own: list[Block], dirty: set[Block], by_block: dict[Block, list
             tile_lines, tile_scores = cache[home][key]
             lines += list(tile_lines)
             scores += list(tile_scores)
-        pieces = stitch_block(lines, scores, bounds=settings.tiling.block_bounds(block), settings=settings.stitch)
+        segments = block_segments(block) if settings.stitch.min_support_fraction is not None else None
+        pieces = stitch_block(lines, scores, bounds=settings.tiling.block_bounds(block), settings=settings.stitch,
+                              segments=segments)
         save_pieces(target, pieces)
 
 

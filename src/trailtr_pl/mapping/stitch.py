@@ -3,7 +3,11 @@
 ``stitch_block`` = score filter -> ``fusion.fuse_polylines`` (duplicates from overlapping tiles become
 one lane) -> ``junctions.split_at_junctions`` (shared stretches cut where paths split or merge) -> clip to
 the block's rectangle (so neighbouring blocks, stitched from overlapping inputs, own disjoint parts) ->
-light simplification. The lane graph over all blocks' pieces is built by ``lane_graph``.
+light simplification -> optionally, the trail-support filter: a piece stays only if trails drive at least
+``min_support_fraction`` of its length in its direction, the rule that keeps an HD-map lane in the ground
+truth (``data.support``). Tiles see each lane cut at different edges, and where trails cross between
+lanes (lane changes on a busy road) a network can draw lines across lanes; no trail moves along such a
+line, so the filter removes it. The lane graph over all blocks' pieces is built by ``lane_graph``.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import LineString
 
+from trailtr_pl.data.support import polyline_support_fractions
 from trailtr_pl.geometry import clip_polylines_to_rect, polyline_length
 from trailtr_pl.mapping.fusion import FusionSettings, fuse_polylines
 from trailtr_pl.mapping.junctions import split_at_junctions
@@ -27,20 +32,31 @@ class StitchSettings:
     junction_min_cos: float = 0.5
     simplify_m: float = 0.05  # Douglas-Peucker tolerance of the output pieces
     min_piece_m: float = 0.05  # clipping can leave slivers shorter than this; they carry nothing
+    # Trail-support filter (None: off). The radius and heading tolerance are the GT filter's defaults
+    # (half a 3.5 m lane, 30 degrees), so a piece is kept by the rule that keeps an HD-map lane.
+    min_support_fraction: float | None = None
+    support_half_width_m: float = 1.75
+    support_yaw_tolerance_deg: float = 30.0
+    support_max_segment_m: float = 30.0  # longer segments are tracking gaps, as in the GT filter
 
 
 def stitch_block(lines: Sequence[np.ndarray], scores: Sequence[float], *,
                  bounds: tuple[float, float, float, float] | None = None,
-                 settings: StitchSettings = StitchSettings()) -> list[np.ndarray]:
+                 settings: StitchSettings = StitchSettings(),
+                 segments: tuple[np.ndarray, np.ndarray] | None = None) -> list[np.ndarray]:
     """Lane pieces of one block from the predictions of every tile that overlaps it.
 
     Args:
         lines: N predicted polylines, (K_i, 2) world metres in driving order.
         scores: (N,) confidences; predictions below ``settings.score_threshold`` are dropped.
         bounds: (xmin, ymin, xmax, ymax) of the block; pieces are clipped to it. None: no clipping.
+        segments: (S, 2) starts and (S, 2) ends of the moving trail segments around the block, needed
+            when ``settings.min_support_fraction`` is set.
     Returns:
         The block's lane pieces, (K_j, 2) float64 each, in a deterministic order.
     """
+    if settings.min_support_fraction is not None and segments is None:
+        raise ValueError("stitch settings with min_support_fraction need the trail segments around the block")
     scores = np.asarray(scores, dtype=np.float64)
     kept = np.flatnonzero(scores >= settings.score_threshold)
     if len(kept) == 0:
@@ -53,7 +69,27 @@ def stitch_block(lines: Sequence[np.ndarray], scores: Sequence[float], *,
     if bounds is not None and pieces:
         xmin, ymin, xmax, ymax = bounds
         pieces = clip_polylines_to_rect(pieces, xmin=xmin, ymin=ymin, xmax=xmax, ymax=ymax).points
-    return [_simplify(p, settings.simplify_m) for p in pieces if polyline_length(p) >= settings.min_piece_m]
+    pieces = [_simplify(p, settings.simplify_m) for p in pieces if polyline_length(p) >= settings.min_piece_m]
+    if settings.min_support_fraction is None or not pieces:
+        return pieces
+    return [p for p, f in zip(pieces, piece_support(pieces, segments, settings), strict=True)
+            if f >= settings.min_support_fraction]
+
+
+def piece_support(pieces: Sequence[np.ndarray], segments: tuple[np.ndarray, np.ndarray],
+                  settings: StitchSettings) -> np.ndarray:
+    """(P,) share of each piece's length that trail segments ((S, 2) starts, (S, 2) ends) drive in its
+    direction within ``settings.support_half_width_m``."""
+    start, end = (np.asarray(a, dtype=np.float64).reshape(-1, 2) for a in segments)
+    short = np.hypot(*(end - start).T) <= settings.support_max_segment_m
+    start, end = start[short], end[short]
+    # Only segments that can reach a piece matter; the rest would just grow the search tree.
+    points = np.concatenate(pieces)
+    reach = settings.support_half_width_m + 1.0
+    lo, hi = points.min(axis=0) - reach, points.max(axis=0) + reach
+    near = np.all((np.maximum(start, end) >= lo) & (np.minimum(start, end) <= hi), axis=1)
+    return polyline_support_fractions(pieces, np.full(len(pieces), settings.support_half_width_m),
+                                      start[near], end[near], yaw_tolerance_deg=settings.support_yaw_tolerance_deg)
 
 
 def _simplify(points: np.ndarray, tol_m: float) -> np.ndarray:
