@@ -57,7 +57,9 @@ def test_bins_abc_is_one_line_on_the_command_line(tmp_path, tiny_town):
 
 @pytest.mark.parametrize(("override", "message"), [("region=abc", "region=abc"), ("region=2/2", "region=2/2"),
                                                     ("stride_fraction=0", "stride_fraction=0"),
-                                                    ("split=nope", "split='nope'")])
+                                                    ("split=nope", "split='nope'"),
+                                                    ("min_support_fraction=1.5",
+                                                     "min_support_fraction=1.5: expected a share between 0 and 1")])
 def test_predict_refuses_bad_settings(compose_cfg, tiny_town, tmp_path, override, message):
     from trailtr_pl import predict
 
