@@ -16,8 +16,12 @@ split: test                # which split of the dataset preset holds the trails
 region: null               # "k/n": build region k of n (block columns)
 merge: null                # list of region folders to merge into `out` (no inference)
 stride_fraction: 0.5       # tile stride as a fraction of the tile size
-score_threshold: 0.15        # lines scoring below are not mapped (chosen on the validation town for the quickstart model, see README)
-min_support_fraction: null # a lane piece stays only if trails drive this share of its length in its direction; null: off
+# Chosen together on the validation town organic_5 for two checkpoints (the quickstart and the 3,200-step
+# window recipe): geometry F1 0.821 / 0.837 at 0.15 without the filter -> 0.865 / 0.868 at these values,
+# topology F1 0.746 / 0.744 -> 0.860 / 0.862 (README "Whole-area maps"). The rule-based map gains too
+# (0.757 -> 0.762) and hardly depends on the threshold.
+score_threshold: 0.1       # lines scoring below are not mapped
+min_support_fraction: 0.7  # a lane piece stays only if trails drive this share of its length in its direction; null: off
 block_m: 240.0             # stitching block side (memory of one stitch)
 batch_size: 8
 trail_chunk_rows: 200000   # trails.parquet is streamed in chunks of this many rows (about 1 KB each in memory)

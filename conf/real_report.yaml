@@ -28,8 +28,8 @@ paths:
   data_root: ${oc.env:TRAILTR_DATA_ROOT,${paths.root_dir}/../shared/data/real}
 map:                       # predict's settings (conf/predict.yaml), the same for both models
   stride_fraction: 0.5
-  score_threshold: 0.15    # predict's default, chosen on the validation town (README, "Whole-area maps")
-  min_support_fraction: null  # predict's trail-support filter of lane pieces (null: off)
+  score_threshold: 0.1     # predict's defaults, chosen on the validation town (README, "Whole-area maps")
+  min_support_fraction: 0.7   # predict's trail-support filter of lane pieces (null: off)
   block_m: 240.0
   batch_size: 8
   trail_chunk_rows: 200000

@@ -216,8 +216,10 @@ def report_markdown(record: Mapping[str, Any]) -> str:
     grid = record["grid"]
     baseline = (f"; the rule-based baseline with its smoothing sigma {record['baseline_grid_sigma']} cells"
                 if record["baseline_grid_sigma"] is not None else "")
+    support = record["map"].get("min_support_fraction")
+    support = f", trail support at least {support} of each lane piece" if support is not None else ""
     parts += ["", f"Tile AP in %, over the evaluation tiles of each dataset; map scores of one map per recording "
-                  f"(score threshold {record['map']['score_threshold']}), pooled per dataset. {model}: tiles "
+                  f"(score threshold {record['map']['score_threshold']}{support}), pooled per dataset. {model}: tiles "
                   f"{grid['tile_width_m']:g} m x {grid['tile_height_m']:g} m at {grid['resolution_m']:g} m, "
                   f"{grid['bins']} bins{' + speed' if grid['speed_channel'] else ''}{baseline}."]
     return "\n".join(parts) + "\n"
