@@ -94,7 +94,10 @@ def _driven(line: np.ndarray, lateral_m: float = 0.0) -> tuple[np.ndarray, np.nd
 
 def test_trail_support_filter_keeps_driven_pieces_and_drops_crossing_and_reversed_ones() -> None:
     road = _line(0.0, 60.0, n=61)
-    segments = _driven(road, lateral_m=0.6)  # drivers off centre, within half a lane
+    starts, ends = _driven(road, lateral_m=0.6)  # drivers off centre, within half a lane
+    # A segment that does not move (the map's trail blocks keep rows by their speed column) and a
+    # tracking gap longer than 30 m: neither supports anything, and neither may break the filter.
+    segments = (np.vstack([starts, [[10.0, 0.0], [0.0, 0.0]]]), np.vstack([ends, [[10.0, 0.0], [0.0, 40.0]]]))
     crossing = np.array([[30.0, -10.0], [30.0, 10.0]])  # across the road: trails nearby, none along it
     reversed_road = road[::-1] + [0.0, 0.2]  # on the road, against its traffic
     settings = StitchSettings(min_support_fraction=0.5)

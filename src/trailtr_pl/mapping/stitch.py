@@ -81,8 +81,11 @@ def piece_support(pieces: Sequence[np.ndarray], segments: tuple[np.ndarray, np.n
     """(P,) share of each piece's length that trail segments ((S, 2) starts, (S, 2) ends) drive in its
     direction within ``settings.support_half_width_m``."""
     start, end = (np.asarray(a, dtype=np.float64).reshape(-1, 2) for a in segments)
-    short = np.hypot(*(end - start).T) <= settings.support_max_segment_m
-    start, end = start[short], end[short]
+    # As in the GT filter: a segment longer than the limit is a tracking gap, and one that does not move
+    # (a moving row's speed comes from the speed column, so its displacement can be 0) has no direction.
+    length = np.hypot(*(end - start).T)
+    kept = (length > 0) & (length <= settings.support_max_segment_m)
+    start, end = start[kept], end[kept]
     # Only segments that can reach a piece matter; the rest would just grow the search tree.
     points = np.concatenate(pieces)
     reach = settings.support_half_width_m + 1.0
