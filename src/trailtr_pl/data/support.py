@@ -160,8 +160,9 @@ def polyline_support_fractions(
     yaw_tolerance_deg: float = 30.0,
     sample_step_m: float = 1.0,
 ) -> np.ndarray:
-    """(L,) length share of each directed polyline (K_i, 2) supported by the moving segments (S, 2) -> (S, 2)
-    within its half width (L,) and heading within the tolerance (the rule of the module docstring)."""
+    """(L,) length share of each directed polyline (K_i, 2) supported by the moving segments from
+    ``seg_start`` (S, 2) to ``seg_end`` (S, 2): within its half width (L,), heading within the tolerance
+    (the rule of the module docstring)."""
     if len(polylines) == 0:
         return np.zeros(0)
     samples = sample_polylines(list(polylines), sample_step_m)

@@ -5,7 +5,10 @@ segments by block on disk (``trail_blocks``) and each tile reads its block's nei
 passes, each holding a bounded amount of data. (1) Inference, block by block in row
 order: the block's tiles are predicted (or reused) and written to ``predictions/<block>.npz``. (2)
 Stitching, block by block: the predictions of the block's 3 x 3 neighbourhood are read back (a cache
-keeps only the last two block rows), stitched, clipped to the block and written to ``pieces/``. (3) The
+keeps only the last two block rows), stitched, clipped to the block, optionally checked against the
+trail segments around the block (the trail-support filter of ``stitch``) and written to ``pieces/``.
+A segment that can support a block's piece lies in a tile overlapping the block, so the update rule below
+still re-stitches every block whose pieces it could change. (3) The
 lane graph over all pieces needs only their endpoints to link them. Memory therefore grows with a block
 row of predictions plus the output lanes and one hash per tile, not with the area's trails or
 predictions.

@@ -5,9 +5,9 @@ one lane) -> ``junctions.split_at_junctions`` (shared stretches cut where paths 
 the block's rectangle (so neighbouring blocks, stitched from overlapping inputs, own disjoint parts) ->
 light simplification -> optionally, the trail-support filter: a piece stays only if trails drive at least
 ``min_support_fraction`` of its length in its direction, the rule that keeps an HD-map lane in the ground
-truth (``data.support``). Tiles see each lane cut at different edges, and where trails cross between
-lanes (lane changes on a busy road) a network can draw lines across lanes; no trail moves along such a
-line, so the filter removes it. The lane graph over all blocks' pieces is built by ``lane_graph``.
+truth (``data.support``). Where trails cross between lanes (lane changes on a busy road) a network can
+draw lines across the lanes; no trail moves along such a line, so the filter removes it. The lane graph
+over all blocks' pieces is built by ``lane_graph``.
 """
 
 from __future__ import annotations
