@@ -125,9 +125,8 @@ def score_tiles(net: nn.Module, loader: Iterable[dict[str, Any]], grid: GridSpec
     for name in sorted(per):
         by[name] = {k: float(v) for k, v in per[name].compute().items()}
         by[name]["tiles"], by[name]["tiles_with_gt"] = counts[name]
-    gt_coverage = (np.concatenate(shares), np.concatenate(nearest)) if coverage and shares else None
-    if coverage and gt_coverage is None:
-        gt_coverage = (np.zeros(0), np.zeros(0))
+    # np.concatenate needs one array at least: a run without tiles has no GT lines.
+    gt_coverage = (np.concatenate([np.zeros(0), *shares]), np.concatenate([np.zeros(0), *nearest])) if coverage else None
     return TileScores(metrics=results, by_dataset=by, ranked=ranked, gt_coverage=gt_coverage)
 
 
