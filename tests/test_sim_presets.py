@@ -18,7 +18,7 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original", "sim_organic_lefthand",
            "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
-COMBINED = ("sim_mixed", "sim_organic_plus_wide")
+COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates")
 
 
 @pytest.fixture(scope="module")
@@ -107,6 +107,21 @@ def test_wide_presets_train_on_wide_roads_and_validate_as_sim_organic(presets):
     for preset in ("sim_organic_wide", "sim_organic_plus_wide"):
         for split in ("val", "test"):
             assert presets[preset]["splits"][split] == presets["sim_organic"]["splits"][split]
+
+
+def test_rates_preset_records_the_plus_wide_towns_at_three_steps(presets):
+    plain, rates = sources(presets["sim_organic_plus_wide"]), sources(presets["sim_organic_plus_wide_rates"])
+    steps = []
+    for part in ("town", "wide"):
+        towns, same = rates["train"].sources[part].towns, plain["train"].sources[part].towns
+        # The same towns (networks, seeds, demand), only the simulation step differs.
+        assert [(t.name, t.network, t.network_seed, t.demand) for t in towns] == \
+            [(t.name, t.network, t.network_seed, t.demand) for t in same]
+        steps += [t.simulation.step_s for t in towns]
+    assert sorted(steps) == [0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.5, 0.5]
+    for split in ("val", "test"):
+        assert presets["sim_organic_plus_wide_rates"]["splits"][split] == presets["sim_organic"]["splits"][split]
+        assert {t.simulation.step_s for t in rates[split].towns} == {0.5}
 
 
 def test_mixed_preset_splits_are_disjoint(presets):
