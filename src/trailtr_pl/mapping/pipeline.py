@@ -126,6 +126,9 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
         block_segments: block -> the moving trail segments ((S, 2) starts, (S, 2) ends) that can reach it;
             needed by the stitch settings' trail-support filter (``min_support_fraction``).
     """
+    # Before any tile is inferred: the stitch pass would only find out after the whole inference.
+    if settings.stitch.min_support_fraction is not None and block_segments is None:
+        raise ValueError("the stitch settings filter pieces by trail support: build_map needs block_segments")
     started = time.perf_counter()
     tiling, out_dir = settings.tiling, check_map_target(out_dir)
     fingerprint = settings.fingerprint(model_id)
@@ -149,8 +152,6 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
                  or any(k in changed for k in block_inputs(b, by_block, tiling))
                  or any(tiling.tile_touches_block(tiling.tile(k), b) for k in removed)]
         stitch_started = time.perf_counter()
-        if settings.stitch.min_support_fraction is not None and block_segments is None:
-            raise ValueError("the stitch settings filter pieces by trail support: build_map needs block_segments")
         _stitch_pass(own, set(dirty), by_block, settings, previous, staging, block_segments)
         stitch_s = time.perf_counter() - stitch_started
         lanes = _write_graph(own, settings, staging)
