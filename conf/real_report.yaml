@@ -16,6 +16,10 @@ ckpt: null
 # nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, ridge_fill_gaps, spacing_penalty, tile_score_power (null switches one off), e.g. +inference.ridge_search_m=1.0
 inference: {}
 baseline_enabled: true     # false: the checkpoint alone
+# Two ceiling rows per dataset (metrics/ceiling.py): its GT lines cut to the trail mask, and also snapped onto
+# the trail ridge as the checkpoint snaps its lines, each at score 1, on the checkpoint's grid. Their AP is
+# what a model that draws exactly what the trails show could reach there (tile AP only; no maps).
+ceilings: true
 # Each entry: a dataset preset of conf/dataset without a defaults list (av2, commonroad, nuscenes, nuplan, ...;
 # read from ${paths.data_root}/<dataset>), or a trail dataset folder (or a folder of them), e.g. a converted one.
 datasets: [av2, commonroad]

@@ -18,6 +18,8 @@ from test_mapping_predict import _dataset
 from test_predict_outputs import _road
 from trailtr_pl.errors import ConfigError
 from trailtr_pl.real_report import (
+    CEILING_REACH,
+    CEILING_RIDGE,
     coverage_table,
     pool_map_scores,
     real_report,
@@ -55,16 +57,20 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
     markdown = (out / "real_report.md").read_text()
     assert record["inference"] == {"ridge_search_m": 1.5}
 
-    # One row per dataset x model, one per recording x model.
+    # One row per dataset x model, then the two ceilings; the same per recording.
+    models = ("checkpoint", "rule-based", CEILING_REACH, CEILING_RIDGE)
     assert [(r["dataset"], r["model"]) for r in record["rows"]] == [
-        ("roads", "checkpoint"), ("roads", "rule-based"), ("b", "checkpoint"), ("b", "rule-based")]
+        (dataset, model) for dataset in ("roads", "b") for model in models]
     assert [(r["dataset"], r["recording"], r["model"]) for r in record["recordings"]] == [
-        ("roads", "short", "checkpoint"), ("roads", "road", "checkpoint"), ("roads", "short", "rule-based"),
-        ("roads", "road", "rule-based"), ("b", "road", "checkpoint"), ("b", "road", "rule-based")]
+        *(("roads", name, model) for model in models for name in ("short", "road")),
+        *(("b", "road", model) for model in models)]
     assert summary_table(record["rows"]) in markdown and recording_table(record["recordings"]) in markdown
     assert coverage_table(record["rows"]) in markdown and "Recall by trail coverage" in markdown
     rows = {(r["dataset"], r["model"]): r for r in record["rows"]}
-    for row in record["rows"]:  # every GT line lands in one coverage bucket
+    for row in record["rows"]:  # every GT line of a model's rows lands in one coverage bucket
+        if row["model"] in (CEILING_REACH, CEILING_RIDGE):
+            assert "coverage" not in row and row["map_f1"] is None
+            continue
         assert len(row["coverage"]) == 4 and sum(b["gt_lines"] for b in row["coverage"]) == row["num_gt"]
         assert all(b["recall@1.5"] is None or b["recall@0.5"] <= b["recall@1.5"] for b in row["coverage"])
 
@@ -98,6 +104,16 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
                   and r["model"] == label]
         assert same["map_f1"] == pytest.approx(row["map_f1"])  # the same recording in the two-road dataset
     assert rows[("b", "rule-based")]["map_f1"] > 0.3
+
+    # The ceilings: scored on the same tiles and GT lines; the trails cover these simulated roads end to end,
+    # so cutting the GT lines to them costs little, and the report reads the models against the on-ridge one.
+    for dataset in ("roads", "b"):
+        reach, ridge = rows[(dataset, CEILING_REACH)], rows[(dataset, CEILING_RIDGE)]
+        assert (reach["tiles"], reach["num_gt"]) == (ridge["tiles"], ridge["num_gt"]) == \
+            (rows[(dataset, "checkpoint")]["tiles"], rows[(dataset, "checkpoint")]["num_gt"])
+        assert reach["AP"] > 0.8 and ridge["AP"] > 0.5
+    assert f"on-ridge ceiling ({100 * rows[('roads', CEILING_RIDGE)]['AP']:.1f})" in markdown
+    assert record["ceiling"]["ridge"]["search_m"] == 1.5  # the checkpoint's snapping, with the override
     assert (out / "maps" / "roads" / "checkpoint" / "short" / "lanes.geojson").is_file()
 
 
@@ -153,9 +169,10 @@ def test_shared_real_samples_with_the_baseline(compose_cfg, tmp_path):
                        "data.persistent_workers=false", "data.pin_memory=false", *QUIET], config_name="real_report")
     record = real_report(cfg)
     assert [(r["dataset"], r["model"], r["recordings"]) for r in record["rows"]] == [
-        ("av2", "rule-based", 1), ("commonroad", "rule-based", 1)]
+        (dataset, model, 1) for dataset in ("av2", "commonroad") for model in ("rule-based", CEILING_REACH, CEILING_RIDGE)]
     for row in record["rows"]:
-        assert row["num_gt"] > 0 and 0.0 <= row["AP"] <= 1.0 and row["map_f1"] is not None
+        assert row["num_gt"] > 0 and 0.0 <= row["AP"] <= 1.0
+        assert (row["map_f1"] is not None) == (row["model"] == "rule-based")
     markdown = (Path(cfg.paths.output_dir) / "real_report.md").read_text()
     assert "| commonroad | rule-based |" in markdown and "No checkpoint" in markdown
 

@@ -30,10 +30,12 @@ def centerline_metric(grid: GridSpec) -> CenterlineAP:
     return CenterlineAP(directed=True, use_mask=True, mask_resolution=grid.resolution_m, oracle=True)
 
 
-def batch_predictions(net: nn.Module, batch: dict[str, Any], grid: GridSpec,
-                      device: torch.device) -> tuple[list[dict[str, torch.Tensor]], list[dict[str, torch.Tensor]]]:
-    """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them."""
-    preds = predictions_in_metres(net(batch["grid"].to(device)), grid)
+def batch_predictions(net: nn.Module | None, batch: dict[str, Any], grid: GridSpec, device: torch.device,
+                      predict: Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]] | None = None,
+                      ) -> tuple[list[dict[str, torch.Tensor]], list[dict[str, torch.Tensor]]]:
+    """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them;
+    ``predict`` (batch -> predictions), when given, stands in for ``net``."""
+    preds = predict(batch) if predict is not None else predictions_in_metres(net(batch["grid"].to(device)), grid)
     targets = [{"lines": lines.to(device), "mask": mask.to(device)}
                for lines, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
     return preds, targets
@@ -74,12 +76,15 @@ class TileScores:
     gt_coverage: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def score_tiles(net: nn.Module, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
+def score_tiles(net: nn.Module | None, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
                 max_tiles: int | None = None, keep_examples: bool = False, by_dataset: bool = False,
-                coverage: bool = False, desc: str = "evaluate") -> TileScores:
+                coverage: bool = False, desc: str = "evaluate",
+                predict: Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]] | None = None) -> TileScores:
     """The tile metric (``centerline_metric``) of ``net`` over the batches of ``loader``, stopping after
     ``max_tiles`` tiles (None: all); ``by_dataset`` adds one metric per trail dataset the tiles come from,
-    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``)."""
+    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``).
+    ``predict`` (batch -> predictions in tile metres) replaces ``net``, for lines that need the batch's
+    GT, as ``ceiling_predictor``'s do."""
     from tqdm import tqdm
 
     from trailtr_pl.metrics.coverage import gt_coverage_and_nearest
@@ -93,7 +98,7 @@ def score_tiles(net: nn.Module, loader: Iterable[dict[str, Any]], grid: GridSpec
     seen = tiles_with_gt = 0
     with torch.no_grad():
         for batch in tqdm(loader, desc=desc, unit="batch"):
-            preds, targets = batch_predictions(net, batch, grid, device)
+            preds, targets = batch_predictions(net, batch, grid, device, predict)
             metric.update(preds, targets)
             if coverage:
                 for pred, target in zip(preds, targets, strict=True):
@@ -143,6 +148,24 @@ def split_loader(cfg: Any, grid: GridSpec, split: str, prepare_fn: Callable[[], 
     if not loader:
         raise DatasetConfigError(f"dataset {name!r} has no {split!r} split")
     return loader
+
+
+def ceiling_predictor(grid: GridSpec, ridge: Any | None,
+                      device: torch.device) -> Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]]:
+    """batch -> each tile's GT lines cut to the trail mask (and with ``ridge``, a ``metrics.ceiling.RidgeSettings``,
+    snapped onto the ridge), every line at score 1: what a trail-faithful model could score at best."""
+    from trailtr_pl.metrics.ceiling import trail_ceiling_lines
+
+    def predict(batch: dict[str, Any]) -> list[dict[str, torch.Tensor]]:
+        preds = []
+        for tile, lines, mask in zip(batch["grid"], batch["gt_points"], batch["mask"], strict=True):
+            drawn = trail_ceiling_lines(tile.to(device), lines.to(device), mask.to(device),
+                                        resolution_m=grid.resolution_m, tile_size_m=grid.tile_size_m,
+                                        bins=grid.bins, num_points=grid.num_points, ridge=ridge)
+            preds.append({"lines": drawn, "scores": drawn.new_ones(len(drawn))})
+        return preds
+
+    return predict
 
 
 @dataclass

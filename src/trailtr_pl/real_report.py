@@ -15,6 +15,10 @@ dataset folder) and every model it measures what the other entry points measure,
   ``metric`` settings). The dataset's map scores pool its recordings as one map: precision weighted by
   predicted length, recall by driven GT length, topology by link counts (``pool_map_scores``).
 
+- with ``ceilings``, two reference rows (``metrics.ceiling``): the GT lines cut to the trail mask, and also
+  snapped onto the trail ridge as the checkpoint snaps, each at score 1; what a model that draws exactly
+  what the trails show would score on the same tiles.
+
 The grid is the checkpoint's; the baseline runs on it with its own smoothing (``baseline.grid_sigma``),
 so both models see the same tiles and the same GT lines. Writes ``real_report.md`` and
 ``real_report.json`` into the run folder, the maps under ``maps/<dataset>/<model>/<recording>``.
@@ -30,7 +34,7 @@ import math
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +42,8 @@ from trailtr_pl.errors import ConfigError
 from trailtr_pl.sweep_summary import METRIC_COLUMNS
 
 CHECKPOINT, BASELINE = "checkpoint", "rule-based"
+# The two ceilings of ``metrics.ceiling``: the GT lines as far as the trails reach, and also on the ridge.
+CEILING_REACH, CEILING_RIDGE = "ceiling: GT cut to the trails", "ceiling: GT cut to the trails, on the ridge"
 # Tile metrics shown in the tables (CenterlineAP keys), with their column names: those of the sweep tables.
 TILE_COLUMNS = METRIC_COLUMNS
 
@@ -195,6 +201,15 @@ def differences(rows: Sequence[Mapping[str, Any]]) -> list[str]:
               else f"map F1 {learned['map_f1'] - rule['map_f1']:+.3f}")
         lines.append(f"- {dataset}: checkpoint minus rule-based: AP {100 * (learned['AP'] - rule['AP']):+.1f} "
                      f"points, {f1}")
+    for dataset in dict.fromkeys(row["dataset"] for row in rows):
+        ceiling = by.get((dataset, CEILING_RIDGE))
+        if ceiling is None or not ceiling["AP"]:
+            continue
+        shares = [f"{label} {100 * row['AP'] / ceiling['AP']:.0f} %" for label in (CHECKPOINT, BASELINE)
+                  if (row := by.get((dataset, label))) is not None and row["AP"] is not None]
+        if shares:
+            lines.append(f"- {dataset}: AP as a share of the on-ridge ceiling ({100 * ceiling['AP']:.1f}): "
+                         + ", ".join(shares))
     return lines
 
 
@@ -222,6 +237,15 @@ def report_markdown(record: Mapping[str, Any]) -> str:
                   f"(score threshold {record['map']['score_threshold']}{support}), pooled per dataset. {model}: tiles "
                   f"{grid['tile_width_m']:g} m x {grid['tile_height_m']:g} m at {grid['resolution_m']:g} m, "
                   f"{grid['bins']} bins{' + speed' if grid['speed_channel'] else ''}{baseline}."]
+    if ceiling := record.get("ceiling"):
+        ridge = ceiling["ridge"]
+        nearest = (f"the nearest peak of at least {ridge['nearest_ratio']:g} x the highest"
+                   if ridge["nearest_ratio"] is not None else "the highest peak")
+        parts += ["", f"Ceiling rows: each GT line cut to its longest stretch inside the trail mask, every line at "
+                      f"score 1; \"on the ridge\" also moves it onto the direction-matched trail density "
+                      f"(+-{ridge['search_m']:g} m, {nearest}{', gaps filled' if ridge['fill_gaps'] else ''}), "
+                      f"as the checkpoint snaps its lines. What a model that draws exactly what the trails show "
+                      f"would score; a model that draws lanes past their trails can score more."]
     return "\n".join(parts) + "\n"
 
 
@@ -247,6 +271,7 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
     split = choice(cfg, "split", ("val", "test"))
     choice(cfg, "device", ("auto", "cpu", "cuda"))
     boolean(cfg, "progress")
+    boolean(cfg, "ceilings")
     datasets = OmegaConf.to_container(cfg.datasets, resolve=True) if OmegaConf.is_config(cfg.datasets) else None
     if not isinstance(datasets, list) or not datasets or not all(isinstance(d, str) and d for d in datasets):
         raise ConfigError(f"datasets={cfg.datasets!r}: expected a non-empty list of dataset presets or folders, "
@@ -299,6 +324,22 @@ def _models(cfg: Any) -> list[ReportModel]:
     return models
 
 
+def ceiling_settings(cfg: Any, models: Sequence[ReportModel]) -> tuple[Any, Any]:
+    """(grid, RidgeSettings) of the ceiling rows: the checkpoint's grid and ridge snapping when it snaps
+    (the quickstart's ridge settings when it does not), else the config's grid and those settings."""
+    from trailtr_pl.config import grid_from_config
+    from trailtr_pl.metrics.ceiling import RidgeSettings
+
+    learned = next((m for m in models if m.label == CHECKPOINT), None)
+    if learned is None:
+        return grid_from_config(cfg), RidgeSettings()
+    net = learned.net
+    if getattr(net, "ridge_search_m", None) is None:
+        return learned.grid, RidgeSettings()
+    return learned.grid, RidgeSettings(search_m=float(net.ridge_search_m), nearest_ratio=net.ridge_nearest_ratio,
+                                       fill_gaps=bool(net.ridge_fill_gaps))
+
+
 def real_report(cfg: Any) -> dict[str, Any]:
     """Entry point: every dataset of ``datasets`` prepared first (a missing one fails before any work),
     then tile AP and per-recording maps of every model, printed and written as the report."""
@@ -308,7 +349,13 @@ def real_report(cfg: Any) -> dict[str, Any]:
     from trailtr_pl.config import CONF_DIR
     from trailtr_pl.dataset_cache import prepare_dataset
     from trailtr_pl.errors import DatasetConfigError
-    from trailtr_pl.evaluation import check_ground_truth, format_results, score_tiles, split_loader
+    from trailtr_pl.evaluation import (
+        ceiling_predictor,
+        check_ground_truth,
+        format_results,
+        score_tiles,
+        split_loader,
+    )
     from trailtr_pl.format import META_FILE, read_meta
     from trailtr_pl.mapping.build import MapModel, build_maps, output_plan, settings_on_grid
     from trailtr_pl.mapping.map_score import metric_settings, score_map
@@ -339,6 +386,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
     device = torch.device("cuda" if cfg.device == "cuda" or (cfg.device == "auto" and torch.cuda.is_available())
                           else "cpu")
     metric = metric_settings(cfg.metric)
+    ceiling_grid, ridge = ceiling_settings(cfg, models)
     rows, recording_rows, map_errors = [], [], []
     for entry in entries:
         dataset_folders = folders[entry.name]
@@ -381,6 +429,17 @@ def real_report(cfg: Any) -> dict[str, Any]:
             line = rows[-1]
             print(f"[real_report] {where}: AP {100 * line['AP']:.1f}, map F1 {_f1(line['map_f1'])}, "
                   f"topology F1 {_f1(line['map_topo_f1'])}")
+        if cfg.ceilings:
+            loader = split_loader(cfg, ceiling_grid, split, lambda fs=dataset_folders: {split: list(fs)},
+                                  name=entry.name)
+            for label, snap in ((CEILING_REACH, None), (CEILING_RIDGE, ridge)):
+                tiles = score_tiles(None, loader, ceiling_grid, device=device, by_dataset=True,
+                                    desc=f"real_report {entry.name}/{split}, {label}",
+                                    predict=ceiling_predictor(ceiling_grid, snap, device))
+                rows.append(score_row(entry.name, label, tiles.metrics, None, recordings=len(recordings)))
+                recording_rows += [score_row(entry.name, label, tiles.by_dataset[name], None, recording=name)
+                                   for name in recordings if name in tiles.by_dataset]
+                print(f"[real_report] {entry.name}/{split}, {label}: AP {100 * rows[-1]['AP']:.1f}")
 
     grid = models[0].grid
     record = {"split": split, "ckpt": str(cfg.ckpt) if cfg.get("ckpt") else None,
@@ -389,6 +448,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
               "datasets": [{"name": e.name, "source": e.source, "recordings": [str(f) for f in folders[e.name]]}
                            for e in entries],
               "map": {key: cfg.map[key] for key in cfg.map}, "metric": {key: cfg.metric[key] for key in cfg.metric},
+              "ceiling": ({"grid_sigma": ceiling_grid.sigma, "ridge": asdict(ridge)} if cfg.ceilings else None),
               "rows": rows, "recordings": recording_rows, "map_errors": map_errors,
               "wall_seconds": round(time.perf_counter() - began, 1)}
     text = report_markdown(record)
