@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from trailtr_pl.metrics.functional import resample_polylines
+from trailtr_pl.metrics.functional import points_in_mask, resample_polylines
 
 COVERAGE_EDGES = (0.0, 0.5, 0.8, 0.95)  # lower edges of the buckets; the last one runs to 1
 RECALL_THRESHOLDS_M = (0.5, 1.5)
@@ -28,14 +28,8 @@ def share_inside_mask(lines: Tensor, mask: Tensor, resolution_m: float, *, sampl
     """
     if len(lines) == 0:
         return lines.new_zeros(0)
-    height, width = mask.shape
     points = resample_polylines(lines.double(), sample_points)
-    col = torch.floor((points[..., 0] + width * resolution_m / 2) / resolution_m).long()
-    row = torch.floor((points[..., 1] + height * resolution_m / 2) / resolution_m).long()
-    inside = (col >= 0) & (col < width) & (row >= 0) & (row < height)
-    hit = torch.zeros_like(inside)
-    hit[inside] = mask[row[inside], col[inside]]
-    return hit.float().mean(-1)
+    return points_in_mask(points, mask, resolution_m).float().mean(-1)
 
 
 def nearest_chamfer(gt: Tensor, pred: Tensor, *, sample_points: int = 100) -> Tensor:
