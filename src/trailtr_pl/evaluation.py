@@ -30,12 +30,19 @@ def centerline_metric(grid: GridSpec) -> CenterlineAP:
     return CenterlineAP(directed=True, use_mask=True, mask_resolution=grid.resolution_m, oracle=True)
 
 
-def batch_predictions(net: nn.Module | None, batch: dict[str, Any], grid: GridSpec, device: torch.device,
-                      predict: Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]] | None = None,
+# batch -> each tile's predicted lines and scores, in tile metres.
+Predictor = Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]]
+
+
+def net_predictor(net: nn.Module, grid: GridSpec, device: torch.device) -> Predictor:
+    """batch -> ``net``'s predictions in tile metres (the grid's tile size)."""
+    return lambda batch: predictions_in_metres(net(batch["grid"].to(device)), grid)
+
+
+def batch_predictions(predict: Predictor, batch: dict[str, Any], device: torch.device,
                       ) -> tuple[list[dict[str, torch.Tensor]], list[dict[str, torch.Tensor]]]:
-    """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them;
-    ``predict`` (batch -> predictions), when given, stands in for ``net``."""
-    preds = predict(batch) if predict is not None else predictions_in_metres(net(batch["grid"].to(device)), grid)
+    """(predictions, targets) of one batch of tiles, in tile metres, as ``CenterlineAP.update`` takes them."""
+    preds = predict(batch)
     targets = [{"lines": lines.to(device), "mask": mask.to(device)}
                for lines, mask in zip(batch["gt_points"], batch["mask"], strict=True)]
     return preds, targets
@@ -76,15 +83,13 @@ class TileScores:
     gt_coverage: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def score_tiles(net: nn.Module | None, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
+def score_tiles(predict: Predictor, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
                 max_tiles: int | None = None, keep_examples: bool = False, by_dataset: bool = False,
-                coverage: bool = False, desc: str = "evaluate",
-                predict: Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]] | None = None) -> TileScores:
-    """The tile metric (``centerline_metric``) of ``net`` over the batches of ``loader``, stopping after
+                coverage: bool = False, desc: str = "evaluate") -> TileScores:
+    """The tile metric (``centerline_metric``) of ``predict`` (``net_predictor`` for a network,
+    ``ceiling_predictor`` for the GT-derived ceilings) over the batches of ``loader``, stopping after
     ``max_tiles`` tiles (None: all); ``by_dataset`` adds one metric per trail dataset the tiles come from,
-    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``).
-    ``predict`` (batch -> predictions in tile metres) replaces ``net``, for lines that need the batch's
-    GT, as ``ceiling_predictor``'s do."""
+    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``)."""
     from tqdm import tqdm
 
     from trailtr_pl.metrics.coverage import gt_coverage_and_nearest
@@ -98,7 +103,7 @@ def score_tiles(net: nn.Module | None, loader: Iterable[dict[str, Any]], grid: G
     seen = tiles_with_gt = 0
     with torch.no_grad():
         for batch in tqdm(loader, desc=desc, unit="batch"):
-            preds, targets = batch_predictions(net, batch, grid, device, predict)
+            preds, targets = batch_predictions(predict, batch, device)
             metric.update(preds, targets)
             if coverage:
                 for pred, target in zip(preds, targets, strict=True):
@@ -150,8 +155,7 @@ def split_loader(cfg: Any, grid: GridSpec, split: str, prepare_fn: Callable[[], 
     return loader
 
 
-def ceiling_predictor(grid: GridSpec, ridge: Any | None,
-                      device: torch.device) -> Callable[[dict[str, Any]], list[dict[str, torch.Tensor]]]:
+def ceiling_predictor(grid: GridSpec, ridge: Any | None, device: torch.device) -> Predictor:
     """batch -> each tile's GT lines cut to the trail mask (and with ``ridge``, a ``metrics.ceiling.RidgeSettings``,
     snapped onto the ridge), every line at score 1: what a trail-faithful model could score at best."""
     from trailtr_pl.metrics.ceiling import trail_ceiling_lines
@@ -201,7 +205,7 @@ def evaluate_split(cfg: Any) -> SplitEvaluation:
 
     split = cfg.split
     loader = split_loader(cfg, grid, split, partial(prepare_from_config, cfg, only=[split]), name=cfg.dataset.name)
-    scores = score_tiles(net, loader, grid, device=device, max_tiles=cfg.max_tiles,
+    scores = score_tiles(net_predictor(net, grid, device), loader, grid, device=device, max_tiles=cfg.max_tiles,
                          keep_examples=bool(cfg.example_tiles), desc=f"evaluate {cfg.dataset.name}/{split}")
     results, ranked = scores.metrics, scores.ranked
     check_ground_truth(results, where=f"{cfg.dataset.name}/{split}")

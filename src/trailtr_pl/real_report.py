@@ -353,6 +353,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
         ceiling_predictor,
         check_ground_truth,
         format_results,
+        net_predictor,
         score_tiles,
         split_loader,
     )
@@ -396,8 +397,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
             print(f"[real_report] {where}: tile AP over {len(recordings)} recordings")
             loader = split_loader(cfg, model.grid, split, lambda fs=dataset_folders: {split: list(fs)},
                                   name=entry.name)
-            tiles = score_tiles(model.net.to(device), loader, model.grid, device=device, by_dataset=True,
-                                coverage=True, desc=f"real_report {where}")
+            tiles = score_tiles(net_predictor(model.net.to(device), model.grid, device), loader, model.grid,
+                                device=device, by_dataset=True, coverage=True, desc=f"real_report {where}")
             check_ground_truth(tiles.metrics, where=where)
             print(format_results(tiles.metrics, title=f"{where}, {int(tiles.metrics['tiles'])} tiles"))
             mapper = MapModel(net=model.net, model_id=model.model_id, device=device, progress=bool(cfg.progress),
@@ -433,9 +434,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
             loader = split_loader(cfg, ceiling_grid, split, lambda fs=dataset_folders: {split: list(fs)},
                                   name=entry.name)
             for label, snap in ((CEILING_REACH, None), (CEILING_RIDGE, ridge)):
-                tiles = score_tiles(None, loader, ceiling_grid, device=device, by_dataset=True,
-                                    desc=f"real_report {entry.name}/{split}, {label}",
-                                    predict=ceiling_predictor(ceiling_grid, snap, device))
+                tiles = score_tiles(ceiling_predictor(ceiling_grid, snap, device), loader, ceiling_grid,
+                                    device=device, by_dataset=True, desc=f"real_report {entry.name}/{split}, {label}")
                 rows.append(score_row(entry.name, label, tiles.metrics, None, recordings=len(recordings)))
                 recording_rows += [score_row(entry.name, label, tiles.by_dataset[name], None, recording=name)
                                    for name in recordings if name in tiles.by_dataset]

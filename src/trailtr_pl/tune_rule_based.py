@@ -31,7 +31,7 @@ from trailtr_pl.config import build_datamodule, grid_from_config, instantiate_wi
 from trailtr_pl.data.collate import collate_tiles
 from trailtr_pl.data.dataset import GridTileDataset
 from trailtr_pl.dataset_cache import prepare_from_config
-from trailtr_pl.evaluation import batch_predictions, centerline_metric, format_results
+from trailtr_pl.evaluation import batch_predictions, centerline_metric, format_results, net_predictor
 from trailtr_pl.model.rule_based import RuleBasedExtractor
 
 GRID_SIGMA = "sigma"  # the one search key that is not an extractor argument
@@ -158,10 +158,10 @@ def tune(cfg: DictConfig) -> dict[str, Any]:
     def score(settings: dict[str, Any]) -> float:
         net = instantiate_with_grid(cfg.model.net, grid.replace(sigma=settings[GRID_SIGMA]),
                                     **{k: v for k, v in settings.items() if k != GRID_SIGMA}).eval()
-        metric = centerline_metric(grid).to(device)
+        metric, predict = centerline_metric(grid).to(device), net_predictor(net, grid, device)
         with torch.no_grad():
             for batch in batches(settings[GRID_SIGMA]):
-                metric.update(*batch_predictions(net, batch, grid, device))
+                metric.update(*batch_predictions(predict, batch, device))
         values = {k: float(v) for k, v in metric.compute().items()}
         metrics[tuple(sorted(settings.items()))] = values
         return values[metric_name]
