@@ -18,7 +18,7 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original", "sim_organic_lefthand",
            "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
-COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates")
+COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_short")
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +69,17 @@ def test_lefthand_preset_drives_on_the_left_everywhere(presets):
         assert all(town.lefthand for town in source.towns)
     for source in sources(presets["sim_organic"]).values():
         assert not any(town.lefthand for town in source.towns)
+
+
+def test_short_preset_cuts_the_organic_evaluation_towns_into_short_recordings(presets):
+    from trailtr_pl.sources.windows import RecordingWindowsSource
+
+    short, organic = sources(presets["sim_organic_short"]), sources(presets["sim_organic"])
+    assert short["train"].towns == organic["train"].towns  # trains as sim_organic does
+    for split in ("val", "test"):
+        assert isinstance(short[split], RecordingWindowsSource)
+        assert short[split].source.towns == organic[split].towns
+        assert (short[split].seconds, short[split].count, short[split].margin_s) == (15.0, 8, 60.0)
 
 
 def test_mixed_preset_adds_real_street_towns_to_the_organic_training_towns(presets):
