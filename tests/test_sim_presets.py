@@ -18,7 +18,8 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original", "sim_organic_lefthand",
            "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
-COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_short")
+COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_short",
+            "sim_organic_plus_wide_short")
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +81,18 @@ def test_short_preset_cuts_the_organic_evaluation_towns_into_short_recordings(pr
         assert isinstance(short[split], RecordingWindowsSource)
         assert short[split].source.towns == organic[split].towns
         assert (short[split].seconds, short[split].count, short[split].margin_s) == (15.0, 8, 60.0)
+
+
+def test_plus_wide_short_preset_trains_on_whole_and_cut_training_towns(presets):
+    from trailtr_pl.sources.windows import RecordingWindowsSource
+
+    built, plus_wide = sources(presets["sim_organic_plus_wide_short"]), sources(presets["sim_organic_plus_wide"])
+    assert set(built["train"].sources) == {"town", "wide", "town_short", "wide_short"}
+    for whole in ("town", "wide"):
+        cut = built["train"].sources[f"{whole}_short"]
+        assert isinstance(cut, RecordingWindowsSource)
+        assert cut.source.towns == built["train"].sources[whole].towns == plus_wide["train"].sources[whole].towns
+    assert built["val"].towns == plus_wide["val"].towns and built["test"].towns == plus_wide["test"].towns
 
 
 def test_mixed_preset_adds_real_street_towns_to_the_organic_training_towns(presets):

@@ -5,7 +5,7 @@
 #   python -m trailtr_pl.evaluate ckpt=PATH dataset=sim_organic_short
 # Why 15 s: the shared real scenes last 10-16 s (track duration p95 10 s on CommonRoad, 15.5 s on AV2;
 # README "Simulated training data against the real samples"). Measured (README "A simulated town as
-# short recordings"): its ceilings (GT cut to the trails 71.5 AP, also on the ridge 52.5) lie by the real
+# short recordings"): its ceilings (GT cut to the trails 71.5 AP, also on the ridge 53.5) lie by the real
 # samples' (65.6 / 68.7 and 47.5 / 43.4), where the whole 15-minute organic_5 gives 86.1 / 67.2.
 defaults:
   - sim_organic@organic
