@@ -83,14 +83,14 @@ def test_single_window_starts_at_the_first_time_stamp_plus_margin():
 def test_a_window_without_trails_is_skipped_and_reported(tmp_path):
     class Sparse:
         def build(self, out_dir: Path) -> None:
-            # Windows [0, 10), [45.5, 55.5), [91, 101): the half-open last one leaves out the stamp at 101 s.
+            # Windows [0, 10), [45.5, 55.5) (empty), [91, 101): the half-open last one leaves out the stamp at 101 s.
             t = np.array([0.0, 0.5, 100.0, 100.5, 101.0])
             trails = make_trails(trail_id=["a", "a", "b", "b", "b"], t=t, x=t, y=np.zeros(5), width=1.8)
             write_dataset(Path(out_dir) / "one", DatasetMeta(name="one"), trails, LANES)
 
     skipped = RecordingWindowsSource(source=Sparse(), seconds=10.0, count=3).build(tmp_path)
     assert [f.name for f in find_datasets(tmp_path)] == ["one_w10s_0", "one_w10s_2"]
-    assert len(skipped) == 1 and "one" in skipped[0]["recording"] and "10 s window" in skipped[0]["reason"]
+    assert skipped == [{"recording": "one [45.5, 55.5) s", "reason": "no trail with two points in the 10 s window"}]
 
 
 @pytest.mark.parametrize(("field", "kwargs"), [("seconds", {"seconds": 0.0, "count": 2}),

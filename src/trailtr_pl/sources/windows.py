@@ -62,9 +62,10 @@ class RecordingWindowsSource:
                 dataset = read_dataset(folder, derive=False)
                 trails = dataset.trails
                 if trails.empty:
-                    skipped.append({"recording": str(folder), "reason": "no trail points to cut windows from"})
+                    skipped.append({"recording": dataset.meta.name, "reason": "no trail points to cut windows from"})
                     continue
                 times = trails["t"].to_numpy()
+                written = 0
                 for k, start in enumerate(self.window_starts(float(times.min()), float(times.max()))):
                     end = start + self.seconds
                     window = trails[(times >= start) & (times < end)]
@@ -72,13 +73,16 @@ class RecordingWindowsSource:
                     window = window[points.to_numpy() >= 2].reset_index(drop=True)
                     name = f"{dataset.meta.name}_w{self.seconds:g}s_{k}"
                     if window.empty:
-                        skipped.append({"recording": f"{folder} [{start:.1f}, {end:.1f}) s",
+                        skipped.append({"recording": f"{dataset.meta.name} [{start:.1f}, {end:.1f}) s",
                                         "reason": f"no trail with two points in the {self.seconds:g} s window"})
                         continue
                     meta = replace(dataset.meta, name=name,
                                    extra={**dataset.meta.extra, "window_s": [round(start, 3), round(end, 3)],
                                           "windowed_from": dataset.meta.name})
                     write_dataset(out_dir / folder.relative_to(staging).parent / name, meta, window, dataset.lanes)
+                    written += 1
+                print(f"[windows] {dataset.meta.name}: {written} of {self.count} windows of {self.seconds:g} s written",
+                      flush=True)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
         return skipped
