@@ -3,10 +3,12 @@
 # so trails cover lanes over part of their length and the GT, filtered on a window's trails alone as a
 # real recording's is, runs on past them. Training towns are sim_organic's, unchanged.
 #   python -m trailtr_pl.evaluate ckpt=PATH dataset=sim_organic_short
-# Why 15 s: the shared real scenes last 10-16 s (track duration p95 10 s on CommonRoad, 15.5 s on AV2;
+# Why 15 s: the real samples' tracks last up to 10-16 s (track duration p95 10 s on CommonRoad, 15.5 s on AV2;
 # README "Simulated training data against the real samples"). Measured (README "A simulated town as
 # short recordings"): its ceilings (GT cut to the trails 71.5 AP, also on the ridge 53.5) lie by the real
-# samples' (65.6 / 68.7 and 47.5 / 43.4), where the whole 15-minute organic_5 gives 86.1 / 67.2.
+# samples' (65.6 / 68.7 and 47.5 / 43.4), where the whole 15-minute organic_5 gives 86.1 / 66.7, and the
+# learned model's lead over the baseline shrinks as on the real samples: quickstart_window at 3,200
+# steps is +8.3 AP here (AV2 +7.0, CommonRoad +4.0) against +19.1 on organic_5 whole.
 defaults:
   - sim_organic@organic
   - _self_
