@@ -5,8 +5,9 @@
 #   python -m trailtr_pl.train experiment=quickstart dataset=sim_organic_plus_wide_short
 # Measured (2026-12-21, 1,600 steps, seed 0; README "A simulated town as short recordings"): a loss
 # everywhere. organic_5 28.5 AP, sim_organic_short 26.4, CommonRoad 13.8, AV2 17.5, against 46.7 / 31.7 /
-# 23.8 / 23.8 for experiment=quickstart at the same steps and seed: trained mostly on GT that runs on past its trails, the model learns to draw lines
-# its tiles give no evidence for, and places the others worse. Kept to reproduce that row.
+# 23.8 / 23.8 for experiment=quickstart at the same steps and seed. A likely reading, not measured:
+# trained mostly on GT that runs on past its trails, the model learns to draw lines its tiles give no
+# evidence for. Kept to reproduce that row.
 defaults:
   - sim_organic@organic
   - sim_organic_wide@wide
