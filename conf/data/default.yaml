@@ -25,7 +25,7 @@ min_speed_mps: 1.0           # slower segments (parked vehicles) are not rasteri
 min_footprint_m: null        # footprint width floor; null: one cell
 speed_scale_mps: 1.0         # the speed channel is mean speed / this (1: m/s, as in the paper)
 trail_interval_s: null       # thin trails to one point per this many seconds before drawing them (null: as recorded);
-                             # 0.5 is the simulation's rate (README "Real-data report" measured it on the real samples)
+                             # 0.5 is the simulation's rate (docs/sim_to_real.md, "Earlier real-data reports", measured it)
 
 # Augmentation (training): random centre near lanes, rotation in [-pi, pi), a random share of the trails.
 augment: true

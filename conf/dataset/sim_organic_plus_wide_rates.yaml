@@ -7,7 +7,7 @@
 # 49.3 AP with the quickstart model trained at 0.5 s (46.1 at 0.5 s), so the rate itself is no obstacle,
 # but a model should have seen the segment lengths it is given. Validation and test stay at 0.5 s, so
 # organic_5 scores compare with every other preset.
-# Measured (2026-12-21, README "Training towns at 10, 5 and 2 Hz"): trail_stats against CommonRoad's
+# Measured (2026-12-21, docs/sim_to_real.md "Training towns at 10, 5 and 2 Hz"): trail_stats against CommonRoad's
 # val split puts 100 % of its gaps inside the simulated p1-p99 (0 % before), against AV2's 74 % (its
 # other gaps are 0.0995 s, jitter below the exact 0.1 s). Trained with experiment=quickstart_window at
 # 3,200 steps (seed 0) it transferred worse than on the 0.5 s towns: organic_5 46.5 AP (48.0), AV2

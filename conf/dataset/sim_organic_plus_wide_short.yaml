@@ -3,7 +3,7 @@
 # window's trails alone, as it does a real recording's. Augmented training draws each tile's recording
 # uniformly, so 64 of 72 draws are short recordings. Validation and test: organic_5 and organic_6 whole.
 #   python -m trailtr_pl.train experiment=quickstart dataset=sim_organic_plus_wide_short
-# Measured (2026-12-21, 1,600 steps, seed 0; README "A simulated town as short recordings"): a loss
+# Measured (2026-12-21, 1,600 steps, seed 0; docs/sim_to_real.md "A simulated town as short recordings"): a loss
 # everywhere. organic_5 28.5 AP, sim_organic_short 26.4, CommonRoad 13.8, AV2 17.5, against 46.7 / 31.7 /
 # 23.8 / 23.8 for experiment=quickstart at the same steps and seed. A likely reading, not measured:
 # trained mostly on GT that runs on past its trails, the model learns to draw lines its tiles give no

@@ -4,7 +4,7 @@
 # real recording's is, runs on past them. Training towns are sim_organic's, unchanged.
 #   python -m trailtr_pl.evaluate ckpt=PATH dataset=sim_organic_short
 # Why 15 s: the real samples' tracks last up to 10-16 s (track duration p95 10 s on CommonRoad, 15.5 s on AV2;
-# README "Simulated training data against the real samples"). Measured (README "A simulated town as
+# README "Simulated training data against the real samples"). Measured (docs/sim_to_real.md "A simulated town as
 # short recordings"): its ceilings (GT cut to the trails 71.5 AP, also on the ridge 53.5) lie by the real
 # samples' (65.6 / 68.7 and 47.5 / 43.4), where the whole 15-minute organic_5 gives 86.1 / 66.7, and the
 # learned model's lead over the baseline shrinks as on the real samples: quickstart_window at 3,200

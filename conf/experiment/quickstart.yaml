@@ -5,7 +5,7 @@
 # Training towns: sim_organic's four plus four grown from the same network seeds with 4- and 5-lane
 # roads (sim_organic_plus_wide); validation and test are sim_organic's organic_5 and organic_6. The real
 # samples' worst losses are on multi-lane roads, which the small towns lack. Seeds 0 / 1 / 2 of
-# 2026-12-20 (README "Real-data report"): CommonRoad 21.0 / 23.4 / 22.3 AP against 18.6 / 17.1 trained on
+# 2026-12-20 (docs/sim_to_real.md "Wide roads"): CommonRoad 21.0 / 23.4 / 22.3 AP against 18.6 / 17.1 trained on
 # sim_organic alone (tuned baseline 20.8), AV2 20.8 / 19.7 / 21.7 against 21.5 / 19.6 (baseline 14.9), at
 # a cost on organic_5 of 45.3 / 44.0 / 44.3 against 47.1 / 45.5. `dataset=sim_organic` trains on the
 # four small towns only.

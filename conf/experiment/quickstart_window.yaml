@@ -10,7 +10,7 @@
 # of those partly covered CommonRoad lines within 1.5 m, against 84-96 % of the well covered ones.
 # The window's range spans the real scenes (10-16 s) up to a minute of traffic; the other half of the
 # tiles keep the whole recording, as an hours-long dataset (nuPlan) would give.
-# Measured (2026-12-21, 1,600 steps, real_report; README "Where the learned lines go wrong"): no gain.
+# Measured (2026-12-21, 1,600 steps, real_report; docs/sim_to_real.md "Where the learned lines go wrong"): no gain.
 # Seeds 0 / 1: organic_5 43.3 / 41.6 AP (quickstart 46.1 / 46.5), AV2 20.5 / 19.0 (22.9 / 21.1),
 # CommonRoad 21.3 / 20.2 (22.0 / 21.8). It finds more of the partly covered CommonRoad lines (50-80 %
 # inside the mask: 42-45 % within 1.5 m, against 26 %) but fewer of the covered ones. With
