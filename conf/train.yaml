@@ -44,6 +44,9 @@ grid:
 
 # Resume: a checkpoint path, or `last` for the last checkpoint of this run folder.
 ckpt_path: null
+# Fine-tune: start the network from this checkpoint's weights (same grid and model), with a fresh
+# optimiser, schedule and step count. Not together with ckpt_path.
+init_weights: null
 # Evaluate the best checkpoint on the test split after training.
 test: false
 hydra:

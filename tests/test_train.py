@@ -144,6 +144,55 @@ def test_resume_continues_the_step_count(compose_cfg, tiny_town, tmp_path):
     assert sorted(p.name for p in last.parent.glob("last*.ckpt")) == ["last.ckpt"]
 
 
+def _two_step_run(compose_cfg, tiny_town, *extra: str):
+    base = [o for o in folder_run(tiny_town, "model.net.num_layers=1") if "fast_dev_run" not in o]
+    base += ["trainer.max_epochs=10", "++trainer.limit_val_batches=1", "++trainer.max_steps=2", *extra]
+    return compose_cfg(base)
+
+
+def test_init_weights_fine_tunes_from_a_checkpoint(compose_cfg, tiny_town):
+    import torch
+
+    from trailtr_pl.checkpoint import load_checkpoint, load_initial_weights
+    from trailtr_pl.config import grid_from_config
+    from trailtr_pl.training_setup import build_seeded_run
+
+    first = _two_step_run(compose_cfg, tiny_town)
+    train(first)
+    last = Path(first.paths.output_dir) / "checkpoints" / "last.ckpt"
+    trained = {k[len("net."):]: v for k, v in load_checkpoint(last)["state_dict"].items() if k.startswith("net.")}
+
+    other = _two_step_run(compose_cfg, tiny_town, "seed=7")
+    _, module = build_seeded_run(other)
+    before = module.net.state_dict()
+    assert any(not torch.equal(before[k], trained[k]) for k in trained)  # another seed: other initial weights
+    load_initial_weights(module.net, last, grid_from_config(other))
+    after = module.net.state_dict()
+    assert all(torch.equal(after[k], trained[k]) for k in trained)
+
+    tuned = _two_step_run(compose_cfg, tiny_town, "seed=7", f"init_weights={last}")
+    train(tuned)
+    record = json.loads((Path(tuned.paths.output_dir) / "metrics.json").read_text())
+    assert record["global_step"] == 2  # a new run of its own steps, not a resume at step 2
+    assert record["config"]["init_weights"] == str(last)
+
+
+def test_init_weights_refuses_another_grid_or_a_resume(compose_cfg, tiny_town):
+    from trailtr_pl.errors import CheckpointError, ConfigError
+
+    first = _two_step_run(compose_cfg, tiny_town)
+    train(first)
+    last = Path(first.paths.output_dir) / "checkpoints" / "last.ckpt"
+    with pytest.raises(CheckpointError, match=r"another grid \(bins=6 there, 4 here"):
+        train(_two_step_run(compose_cfg, tiny_town, "bins=4", f"init_weights={last}"))
+    with pytest.raises(CheckpointError, match="does not fit this run's model"):
+        train(_two_step_run(compose_cfg, tiny_town, "model.net.num_layers=2", f"init_weights={last}"))
+    with pytest.raises(CheckpointError, match="no such checkpoint file"):
+        train(_two_step_run(compose_cfg, tiny_town, f"init_weights={last.parent / 'missing.ckpt'}"))
+    with pytest.raises(ConfigError, match="give one"):
+        train(_two_step_run(compose_cfg, tiny_town, f"init_weights={last}", f"ckpt_path={last}"))
+
+
 def test_ddp_two_cpu_processes(tiny_town, tmp_path):
     """Lightning DDP with the gloo backend across two CPU processes, for two steps."""
     command = [sys.executable, "-m", "trailtr_pl.train", "trainer=ddp", "trainer.accelerator=cpu", "trainer.devices=2",

@@ -29,8 +29,8 @@ from torch import nn
 from trailtr_pl.errors import CheckpointError, ConfigError
 from trailtr_pl.grid import GRID_FIELDS, GridSpec
 
-__all__ = ["CheckpointError", "checkpoint_grid", "inference_overrides", "load_checkpoint", "load_model", "load_net",
-           "load_trained"]
+__all__ = ["CheckpointError", "checkpoint_grid", "inference_overrides", "load_checkpoint", "load_initial_weights",
+           "load_model", "load_net", "load_trained"]
 
 # Network arguments of checkpoints written before the GridSpec: the grid now gives them.
 _LEGACY_NET_KEYS = ("in_channels", "num_points", "direction_channels", "tile_size_m")
@@ -144,6 +144,32 @@ def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) 
         raise CheckpointError(f"checkpoint {ckpt_path} does not fit its own config: missing {missing[:5]}, "
                               f"unexpected {unexpected[:5]}")
     return net.eval(), config
+
+
+def load_initial_weights(net: nn.Module, ckpt_path: str | Path, grid: GridSpec) -> None:
+    """Copy a ``train`` checkpoint's network weights into ``net`` (in place), to fine-tune from them.
+
+    Only the weights travel: the optimiser, the schedule and the step count start afresh. The checkpoint
+    must have been trained on the same grid (channels, resolution, points per line mean the same) and
+    its network must have the same parameters; either mismatch is a CheckpointError naming the values.
+    """
+    config, checkpoint = load_checkpoint_config(ckpt_path)
+    trained_grid = checkpoint_grid(config)
+    differing = {name: (getattr(trained_grid, name), getattr(grid, name)) for name in GRID_FIELDS
+                 if name not in INFERENCE_GRID_OPTIONS and getattr(trained_grid, name) != getattr(grid, name)}
+    if differing:
+        listed = ", ".join(f"{name}={old!r} there, {new!r} here" for name, (old, new) in differing.items())
+        raise CheckpointError(f"init_weights={ckpt_path}: trained on another grid ({listed})")
+    prefix = "net."
+    state = {k[len(prefix):]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
+    own = net.state_dict()
+    missing = sorted(set(own) - set(state))
+    unexpected = sorted(set(state) - set(own))
+    reshaped = sorted(k for k in set(own) & set(state) if own[k].shape != state[k].shape)
+    if missing or unexpected or reshaped:
+        raise CheckpointError(f"init_weights={ckpt_path}: its network does not fit this run's model "
+                              f"(missing {missing[:5]}, unexpected {unexpected[:5]}, other shapes {reshaped[:5]})")
+    net.load_state_dict(state)
 
 
 def load_trained(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) -> tuple[nn.Module, GridSpec, str]:

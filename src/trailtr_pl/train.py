@@ -21,9 +21,9 @@ from lightning.pytorch.loggers import TensorBoardLogger
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 from omegaconf import DictConfig
 
-from trailtr_pl.checkpoint import load_checkpoint
+from trailtr_pl.checkpoint import load_checkpoint, load_initial_weights
 from trailtr_pl.config import CONF_DIR, grid_from_config, run_config
-from trailtr_pl.errors import RunInterrupted
+from trailtr_pl.errors import CheckpointError, ConfigError, RunInterrupted
 from trailtr_pl.interrupt import stop_on_signals, stop_requested
 from trailtr_pl.settings import check_train
 from trailtr_pl.training_setup import build_callbacks, build_loggers, build_seeded_run
@@ -78,10 +78,21 @@ def train(cfg: DictConfig) -> dict[str, float]:
     commit = git_commit()  # the code the run starts from, not whatever HEAD is when it ends
     check_train(cfg)
     grid = grid_from_config(cfg)  # before anything is written or read: a bad grid value is one error line
+    init_weights = cfg.get("init_weights")
+    if init_weights and cfg.get("ckpt_path"):
+        raise ConfigError(f"init_weights={init_weights} and ckpt_path={cfg.ckpt_path}: give one; ckpt_path resumes "
+                          f"a run (weights, optimiser, step), init_weights starts a new one from a checkpoint's weights")
+    if init_weights and not Path(init_weights).is_file():  # before the data is prepared, which can take minutes
+        raise CheckpointError(f"init_weights={init_weights}: no such checkpoint file")
     output_dir = Path(cfg.paths.output_dir)
     output_dir.mkdir(parents=True, exist_ok=True)
     datamodule, module = build_seeded_run(cfg, grid)
     module.run_config = run_config(cfg)
+    if init_weights:
+        if module.criterion is None:
+            raise ConfigError(f"init_weights={init_weights}: the model {cfg.model.net._target_} has nothing to learn")
+        load_initial_weights(module.net, init_weights, grid)
+        print(f"[train] network weights from {init_weights}; optimiser, schedule and step count start afresh")
     loggers = build_loggers(cfg)
     trainer: L.Trainer = instantiate(cfg.trainer, callbacks=build_callbacks(cfg), logger=loggers or False)
     ckpt_path = resolve_ckpt_path(cfg.get("ckpt_path"), output_dir)
