@@ -110,6 +110,12 @@ def _legacy_net_arguments(net_cfg: dict[str, Any], grid: GridSpec, path: str | P
     return net_cfg
 
 
+def _network_state(checkpoint: Mapping[str, Any]) -> dict[str, torch.Tensor]:
+    """The network's own state dict inside a LightningModule checkpoint (its ``net.`` entries, unprefixed)."""
+    prefix = "net."
+    return {k[len(prefix):]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
+
+
 def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) -> tuple[nn.Module, dict[str, Any]]:
     """The trained network in eval mode, and the run config it was trained with (``checkpoint_grid`` of it
     is the network's GridSpec, also for checkpoints written before the GridSpec existed).
@@ -137,8 +143,7 @@ def load_net(ckpt_path: str | Path, inference: Mapping[str, Any] | None = None) 
     grid = checkpoint_grid(config)
     net_cfg = _legacy_net_arguments(dict(config["model"]["net"]), grid, ckpt_path)
     net: nn.Module = instantiate_with_grid(net_cfg, grid)
-    prefix = "net."
-    state = {k[len(prefix):]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
+    state = _network_state(checkpoint)
     missing, unexpected = net.load_state_dict(state, strict=False)
     if missing or unexpected:
         raise CheckpointError(f"checkpoint {ckpt_path} does not fit its own config: missing {missing[:5]}, "
@@ -160,8 +165,7 @@ def load_initial_weights(net: nn.Module, ckpt_path: str | Path, grid: GridSpec) 
     if differing:
         listed = ", ".join(f"{name}={old!r} there, {new!r} here" for name, (old, new) in differing.items())
         raise CheckpointError(f"init_weights={ckpt_path}: trained on another grid ({listed})")
-    prefix = "net."
-    state = {k[len(prefix):]: v for k, v in checkpoint["state_dict"].items() if k.startswith(prefix)}
+    state = _network_state(checkpoint)
     own = net.state_dict()
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))

@@ -82,6 +82,8 @@ def train(cfg: DictConfig) -> dict[str, float]:
     if init_weights and cfg.get("ckpt_path"):
         raise ConfigError(f"init_weights={init_weights} and ckpt_path={cfg.ckpt_path}: give one; ckpt_path resumes "
                           f"a run (weights, optimiser, step), init_weights starts a new one from a checkpoint's weights")
+    if init_weights and cfg.model.get("criterion") is None:
+        raise ConfigError(f"init_weights={init_weights}: the model {cfg.model.net._target_} has nothing to learn")
     if init_weights and not Path(init_weights).is_file():  # before the data is prepared, which can take minutes
         raise CheckpointError(f"init_weights={init_weights}: no such checkpoint file")
     output_dir = Path(cfg.paths.output_dir)
@@ -89,8 +91,6 @@ def train(cfg: DictConfig) -> dict[str, float]:
     datamodule, module = build_seeded_run(cfg, grid)
     module.run_config = run_config(cfg)
     if init_weights:
-        if module.criterion is None:
-            raise ConfigError(f"init_weights={init_weights}: the model {cfg.model.net._target_} has nothing to learn")
         load_initial_weights(module.net, init_weights, grid)
         print(f"[train] network weights from {init_weights}; optimiser, schedule and step count start afresh")
     loggers = build_loggers(cfg)
