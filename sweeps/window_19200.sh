@@ -2,7 +2,7 @@
 # The longest schedule run on the CPU (docs/sim_to_real.md, ninth sitting): experiment=quickstart_window
 # trained 6,400 steps, then twice 6,400 more from the previous stage's weights (`init_weights`) with a
 # fresh warm-up and cosine at half the quickstart's learning rate, then `real_report` on the shared real
-# samples and the short-recording validation town. About 3 h alone on 2 cores (55-75 min a stage).
+# samples and the short-recording validation town. About 3 h alone on 2 cores (50-75 min a stage).
 #   sweeps/window_19200.sh [SEED]     (the measured run: seed 1, its stages seeded 1, 1, 2)
 # Stage folders: outputs/window_19200/s<SEED>/stage{1,2,3}; the report goes to outputs/real_report/runs/.
 # A stage whose last.ckpt exists is skipped, so a stopped chain resumes at its next stage. The real
