@@ -21,7 +21,7 @@ continue_from() {  # stage folder, previous stage folder, data seed
   python -m trailtr_pl.train experiment=quickstart_window ${steps} seed="${seed}" hydra.run.dir="${root}/stage1"
 [[ -f "${root}/stage2/checkpoints/last.ckpt" ]] || continue_from "${root}/stage2" "${root}/stage1" "${seed}"
 [[ -f "${root}/stage3/checkpoints/last.ckpt" ]] || continue_from "${root}/stage3" "${root}/stage2" "$((seed + 1))"
-short_val=$(ls -dt outputs/cache/sim_organic_short-val-* 2>/dev/null | head -1)  # the newest cache of that split
+short_val=$(ls -dt outputs/cache/sim_organic_short-val-* 2>/dev/null | head -1 || true)  # the newest cache of that split; none yet: empty
 if [[ -z "${short_val}" ]]; then
   python -m trailtr_pl.prepare dataset=sim_organic_short
   short_val=$(ls -dt outputs/cache/sim_organic_short-val-* | head -1)
