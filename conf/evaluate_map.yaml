@@ -12,6 +12,9 @@ tol_m: 1.0
 max_angle_deg: 45.0
 end_window_m: 3.0
 slack_m: 5.0
+# Predicted length farther than this from every GT lane lies where the GT map has none (a cropped
+# map, a parking lot); reported apart, with the precision without it (precision_mapped).
+unmapped_m: 5.0
 # Recall against the GT lanes that the GT dataset's own trails support (yaw-matched, as for tile GT);
 # false: against every lane of the map, driven or not. Precision always counts every GT lane.
 supported_only: true

@@ -42,6 +42,7 @@ metric:                    # evaluate_map's settings (conf/evaluate_map.yaml)
   max_angle_deg: 45.0
   end_window_m: 3.0
   slack_m: 5.0
+  unmapped_m: 5.0           # map length beyond every GT lane by this much is reported apart
   supported_only: true
   min_support_fraction: 0.5
 hydra:

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from trailtr_pl.format import Lane
-from trailtr_pl.mapping.map_metric import map_metrics
+from trailtr_pl.geometry import sample_polylines
+from trailtr_pl.mapping.map_metric import MapMetricSettings, map_metrics, unmapped_samples
 
 
 def _map(shift: tuple[float, float] = (0.0, 0.0), reverse: bool = False) -> list[Lane]:
@@ -68,3 +69,44 @@ def test_a_lane_cut_in_two_keeps_topology() -> None:
            Lane("a2", "lane", np.array([[50.0, 0.0], [100.0, 0.0]]), ("b", "c"))] + gt[1:]
     scores = map_metrics(cut, gt)
     assert scores["topo_precision"] == pytest.approx(1.0) and scores["topo_recall"] == pytest.approx(1.0)
+
+
+def _distance_to_polyline(point: np.ndarray, polyline: np.ndarray) -> float:
+    """Exact distance from a point to a polyline, one segment at a time (the reference)."""
+    best = math.inf
+    for a, b in zip(polyline[:-1], polyline[1:], strict=True):
+        ab = b - a
+        t = 0.0 if not ab.any() else min(1.0, max(0.0, float((point - a) @ ab) / float(ab @ ab)))
+        best = min(best, float(np.linalg.norm(point - (a + t * ab))))
+    return best
+
+
+def test_length_beyond_the_gt_map_is_reported_apart() -> None:
+    gt = _map()
+    far = Lane("far", "lane", np.array([[0.0, 200.0], [30.0, 200.0]]), ())
+    beside = Lane("beside", "lane", np.array([[0.0, 53.0], [20.0, 53.0]]), ())  # 3 m off lane d: off, not beyond
+    scores = map_metrics([*gt, far, beside], gt)
+    total = 100 + 40 + 80 + 10 * math.pi
+    assert scores["pred_km_unmapped"] == pytest.approx(0.030)
+    assert scores["precision"] == pytest.approx(total / (total + 50), abs=1e-3)
+    assert scores["precision_mapped"] == pytest.approx(total / (total + 20), abs=1e-3)
+    assert map_metrics(gt, gt)["pred_km_unmapped"] == 0.0 and map_metrics(gt, gt)["precision_mapped"] == 1.0
+
+
+def test_unmapped_samples_agree_with_exact_distances() -> None:
+    rng = np.random.default_rng(3)
+    reference = [Lane(f"r{i}", "lane", np.cumsum(rng.normal(0, 8, (5, 2)), axis=0), ()) for i in range(4)]
+    lanes = [Lane(f"p{i}", "lane", rng.uniform(-30, 30, (2, 2)) + rng.uniform(-20, 20, 2), ()) for i in range(30)]
+    settings = MapMetricSettings(unmapped_m=4.0)
+    beyond = unmapped_samples(lanes, reference, settings=settings)
+    samples = sample_polylines([lane.points for lane in lanes], settings.step_m)
+    exact = np.array([min(_distance_to_polyline(p, lane.points) for lane in reference) for p in samples.xy])
+    assert beyond.shape == exact.shape and beyond.any() and (~beyond).any()
+    # The fast one measures to GT samples 0.1 m apart, so it may differ within a few millimetres of the limit.
+    clear = np.abs(exact - settings.unmapped_m) > 0.01
+    assert np.array_equal(beyond[clear], exact[clear] > settings.unmapped_m)
+
+
+def test_the_unmapped_distance_may_not_undercut_the_match_tolerance() -> None:
+    with pytest.raises(ValueError, match="unmapped_m=0.5 is below tol_m=1.0"):
+        MapMetricSettings(unmapped_m=0.5)

@@ -25,6 +25,7 @@ from trailtr_pl.real_report import (
     real_report,
     recording_table,
     summary_table,
+    unmapped_lines,
 )
 
 QUIET = ["progress=false", "logger=none"]
@@ -95,7 +96,7 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
                          ("rule-based", ["model=rule_based", "bins=4"])):
         direct = _direct_map_scores(compose_cfg, single, tmp_path / "direct" / label, model)
         row = rows[("b", label)]
-        for key in ("precision", "recall", "f1", "topo_f1", "pred_km", "gt_km"):
+        for key in ("precision", "recall", "f1", "topo_f1", "pred_km", "gt_km", "pred_km_unmapped", "precision_mapped"):
             if math.isnan(direct[key]):
                 assert row[f"map_{key}"] is None, (label, key)
             else:
@@ -104,6 +105,8 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
                   and r["model"] == label]
         assert same["map_f1"] == pytest.approx(row["map_f1"])  # the same recording in the two-road dataset
     assert rows[("b", "rule-based")]["map_f1"] > 0.3
+    assert unmapped_lines(record["rows"], 5.0)[0].startswith("- roads: map beyond the GT map (over 5 m")
+    assert "\n".join(unmapped_lines(record["rows"], 5.0)) in markdown
 
     # The ceilings: scored on the same tiles and GT lines; the trails cover these simulated roads end to end,
     # so cutting the GT lines to them costs little, and the report reads the models against the on-ridge one.
@@ -119,15 +122,19 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
 
 def test_pooled_map_scores_are_those_of_one_map():
     a = {"precision": 0.5, "recall": 1.0, "topo_precision": 1.0, "topo_recall": float("nan"), "pred_km": 2.0,
-         "gt_km": 1.0, "pred_lanes": 3.0, "gt_lanes": 2.0, "pred_links": 1.0, "gt_links": 0.0}
+         "gt_km": 1.0, "pred_lanes": 3.0, "gt_lanes": 2.0, "pred_links": 1.0, "gt_links": 0.0,
+         "pred_km_unmapped": 1.0, "precision_mapped": 1.0}
     b = {"precision": 1.0, "recall": 0.5, "topo_precision": 0.0, "topo_recall": 0.5, "pred_km": 1.0,
-         "gt_km": 3.0, "pred_lanes": 1.0, "gt_lanes": 4.0, "pred_links": 1.0, "gt_links": 2.0}
+         "gt_km": 3.0, "pred_lanes": 1.0, "gt_lanes": 4.0, "pred_links": 1.0, "gt_links": 2.0,
+         "pred_km_unmapped": 0.0, "precision_mapped": 1.0}
     pooled = pool_map_scores([a, b])
     assert pooled["precision"] == pytest.approx(2 / 3)  # (1 + 1) matched of 3 predicted km
     assert pooled["recall"] == pytest.approx(2.5 / 4)   # (1 + 1.5) matched of 4 GT km
     assert pooled["f1"] == pytest.approx(2 * (2 / 3) * 0.625 / (2 / 3 + 0.625))
     assert pooled["topo_precision"] == pytest.approx(0.5) and pooled["topo_recall"] == pytest.approx(0.5)
     assert (pooled["pred_km"], pooled["gt_lanes"], pooled["gt_links"]) == (3.0, 6.0, 2.0)
+    # a's unmatched km lies beyond the GT map: without it, 2 matched of 2 km.
+    assert pooled["pred_km_unmapped"] == 1.0 and pooled["precision_mapped"] == pytest.approx(1.0)
 
 
 def test_a_missing_dataset_is_a_clear_error_before_any_work(compose_cfg, tiny_town, tmp_path):
@@ -150,6 +157,9 @@ def test_a_missing_dataset_is_a_clear_error_before_any_work(compose_cfg, tiny_to
         real_report(cfg)
     cfg = compose_cfg(["baseline_enabled=false", f"datasets=[{tiny_town}]", *QUIET], config_name="real_report")
     with pytest.raises(ConfigError, match="nothing to evaluate"):
+        real_report(cfg)
+    cfg = compose_cfg([f"datasets=[{tiny_town}]", "metric.unmapped_m=0.5", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match=r"metric.unmapped_m=0.5: below metric.tol_m=1.0"):
         real_report(cfg)
 
 

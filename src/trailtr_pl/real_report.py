@@ -33,8 +33,9 @@ import json
 import math
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -100,22 +101,24 @@ def resolve_dataset(entry: str, *, data_root: str, conf_dir: Path, key: str = "d
 
 def pool_map_scores(scores: Sequence[Mapping[str, float]]) -> dict[str, float]:
     """The map scores of several recordings as those of one map of all of them: precision weighted by
-    predicted length, recall by (driven) GT length, topology precision / recall by predicted / GT links
-    (recordings without links leave them out), F1s of the pooled values, lengths and counts summed."""
+    predicted length, recall by (driven) GT length, the precision without the length beyond the GT map by
+    the predicted length that remains, topology precision / recall by predicted / GT links (recordings
+    without links leave them out), F1s of the pooled values, lengths and counts summed."""
     from trailtr_pl.mapping.map_metric import f1_score
 
-    def weighted(value: str, weight: str, empty: float) -> float:
-        pairs = [(s[value], s[weight]) for s in scores if s[weight] > 0 and math.isfinite(s[value])]
+    def weighted(value: str, weight: Callable[[Mapping[str, float]], float], empty: float) -> float:
+        pairs = [(s[value], weight(s)) for s in scores if weight(s) > 0 and math.isfinite(s[value])]
         total = sum(w for _, w in pairs)
         return sum(v * w for v, w in pairs) / total if total > 0 else empty
 
     pooled = {key: float(sum(s[key] for s in scores))
-              for key in ("pred_km", "gt_km", "pred_lanes", "gt_lanes", "pred_links", "gt_links")}
+              for key in ("pred_km", "gt_km", "pred_lanes", "gt_lanes", "pred_links", "gt_links", "pred_km_unmapped")}
     # As map_metrics: no length gives a share of 0, no links NaN.
-    pooled["precision"] = weighted("precision", "pred_km", 0.0)
-    pooled["recall"] = weighted("recall", "gt_km", 0.0)
-    pooled["topo_precision"] = weighted("topo_precision", "pred_links", float("nan"))
-    pooled["topo_recall"] = weighted("topo_recall", "gt_links", float("nan"))
+    pooled["precision"] = weighted("precision", itemgetter("pred_km"), 0.0)
+    pooled["recall"] = weighted("recall", itemgetter("gt_km"), 0.0)
+    pooled["precision_mapped"] = weighted("precision_mapped", lambda s: s["pred_km"] - s["pred_km_unmapped"], 0.0)
+    pooled["topo_precision"] = weighted("topo_precision", itemgetter("pred_links"), float("nan"))
+    pooled["topo_recall"] = weighted("topo_recall", itemgetter("gt_links"), float("nan"))
     pooled["f1"] = f1_score(pooled["precision"], pooled["recall"])
     pooled["topo_f1"] = f1_score(pooled["topo_precision"], pooled["topo_recall"])
     return pooled
@@ -128,7 +131,8 @@ def score_row(dataset: str, model: str, tiles: Mapping[str, float], map_scores: 
     row: dict[str, Any] = {"dataset": dataset, "model": model, **extra, "tiles": int(tiles["tiles"]),
                            "tiles_with_gt": int(tiles["tiles_with_gt"]), "num_gt": int(tiles["num_gt"])}
     row.update({key: _finite(tiles[key]) for key in tiles if key.startswith("AP")})
-    for key in ("precision", "recall", "f1", "topo_precision", "topo_recall", "topo_f1", "pred_km", "gt_km"):
+    for key in ("precision", "recall", "f1", "topo_precision", "topo_recall", "topo_f1", "pred_km", "gt_km",
+                "pred_km_unmapped", "precision_mapped"):
         row[f"map_{key}"] = None if map_scores is None else _finite(map_scores[key])
     return row
 
@@ -213,11 +217,26 @@ def differences(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+def unmapped_lines(rows: Sequence[Mapping[str, Any]], unmapped_m: float) -> list[str]:
+    """Per dataset: each model's map length beyond the GT map and its precision without that length."""
+    lines = []
+    for dataset in dict.fromkeys(row["dataset"] for row in rows):
+        parts = [f"{row['model']} {row['map_pred_km_unmapped']:.2f} of {row['map_pred_km']:.2f} km "
+                 f"(precision without it {_f1(row['map_precision_mapped'])})"
+                 for row in rows if row["dataset"] == dataset and row.get("map_pred_km_unmapped") is not None]
+        if parts:
+            lines.append(f"- {dataset}: map beyond the GT map (over {unmapped_m:g} m from every GT lane): "
+                         + ", ".join(parts))
+    return lines
+
+
 def report_markdown(record: Mapping[str, Any]) -> str:
     """The whole report: summary table, differences, per-recording table and what was run."""
     parts = [f"# Real-data report ({record['split']} split)", "", summary_table(record["rows"])]
     if diff := differences(record["rows"]):
         parts += ["", *diff]
+    if unmapped := unmapped_lines(record["rows"], float(record["metric"]["unmapped_m"])):
+        parts += ["", *unmapped]
     if coverage := coverage_table(record["rows"]):
         parts += ["", "Recall by trail coverage: GT lines by the share of their length inside the trail mask, and the "
                       "share of them with a predicted line (any score) within 0.5 m / 1.5 m Chamfer distance:", "",
@@ -290,6 +309,9 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
     integer(cfg, "map.trail_chunk_rows", minimum=1)
     for key in ("tol_m", "max_angle_deg", "end_window_m", "slack_m", "min_support_fraction"):
         number(cfg, f"metric.{key}", minimum=0.0)
+    if number(cfg, "metric.unmapped_m", minimum=0.0) < float(cfg.metric.tol_m):
+        raise ConfigError(f"metric.unmapped_m={cfg.metric.unmapped_m}: below metric.tol_m={cfg.metric.tol_m}; a "
+                          f"matched line would count as beyond the GT map")
     boolean(cfg, "metric.supported_only")
     return split, datasets
 

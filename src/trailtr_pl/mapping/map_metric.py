@@ -14,6 +14,12 @@ Topology (successor pairs preserved through matched pieces):
     (one map may cut a lane where the other does not). Topology precision = preserved predicted links
     / predicted links (X = prediction, Y = GT); topology recall = preserved GT links / GT links
     (X = GT, Y = prediction). A map without links gives NaN for its side.
+
+Beyond the GT map: predicted length farther than ``unmapped_m`` from every GT lane, whatever its
+direction. An HD map is drawn over a limited area (Argoverse 2's forecasting maps are cropped boxes) and
+leaves out parking lots and driveways, so such length is judged against no map at all. It counts in
+precision like any other unmatched length; ``precision_mapped`` is the precision without it, so a report
+can tell lines off a mapped lane from lines where the map has nothing.
 """
 
 from __future__ import annotations
@@ -37,6 +43,12 @@ class MapMetricSettings:
     end_window_m: float = 3.0
     slack_m: float = 5.0
     neighbours: int = 16  # nearest reference samples examined per sample
+    unmapped_m: float = 5.0  # more than a lane width beyond every GT lane: where the GT map has none
+
+    def __post_init__(self) -> None:
+        # A matched sample lies within tol_m of a GT lane; it must never count as beyond the map.
+        if self.unmapped_m < self.tol_m:
+            raise ValueError(f"unmapped_m={self.unmapped_m} is below tol_m={self.tol_m}")
 
 
 @dataclass(frozen=True)
@@ -136,10 +148,28 @@ def map_metrics(pred: Sequence[Lane], gt: Sequence[Lane], *,
     topo_r_hits, gt_links = _preserved_links(gt, pred, gt_match, settings)
     topo_p = topo_p_hits / pred_links if pred_links else float("nan")
     topo_r = topo_r_hits / gt_links if gt_links else float("nan")
+    unmapped = unmapped_samples(pred, gt, settings=settings)
+    matched = pred_match.weight[pred_match.matched_lane >= 0].sum()
     return {"precision": precision, "recall": recall, "f1": f1_score(precision, recall),
             "topo_precision": topo_p, "topo_recall": topo_r, "topo_f1": f1_score(topo_p, topo_r),
             "pred_km": pred_km, "gt_km": gt_km, "pred_lanes": float(len(pred)), "gt_lanes": float(len(gt)),
-            "pred_links": float(pred_links), "gt_links": float(gt_links)}
+            "pred_links": float(pred_links), "gt_links": float(gt_links),
+            "pred_km_unmapped": float(pred_match.weight[unmapped].sum()) / 1000,
+            "precision_mapped": _share(matched, pred_match.weight[~unmapped].sum())}
+
+
+def unmapped_samples(lanes: Sequence[Lane], reference: Sequence[Lane], *,
+                     settings: MapMetricSettings = MapMetricSettings()) -> np.ndarray:
+    """(T,) bool over the samples of ``lanes`` (``match_samples``' order): farther than
+    ``settings.unmapped_m`` from every lane of ``reference``, in any direction."""
+    samples = sample_polylines([lane.points for lane in lanes], settings.step_m)
+    if not reference:
+        return np.ones(len(samples.weight), dtype=bool)
+    if not len(samples.weight):
+        return np.zeros(0, dtype=bool)
+    ref = sample_polylines([lane.points for lane in reference], settings.step_m / 5)
+    distance, _ = cKDTree(ref.xy).query(samples.xy, distance_upper_bound=settings.unmapped_m)
+    return ~np.isfinite(distance)
 
 
 def _share(part: float, whole: float) -> float:

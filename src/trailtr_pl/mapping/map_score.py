@@ -60,4 +60,5 @@ def score_map(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings,
 def metric_settings(cfg: Any) -> MapMetricSettings:
     """The matching tolerances of an ``evaluate_map`` config (or any config with its keys)."""
     return MapMetricSettings(tol_m=float(cfg.tol_m), max_angle_deg=float(cfg.max_angle_deg),
-                             end_window_m=float(cfg.end_window_m), slack_m=float(cfg.slack_m))
+                             end_window_m=float(cfg.end_window_m), slack_m=float(cfg.slack_m),
+                             unmapped_m=float(cfg.unmapped_m))
