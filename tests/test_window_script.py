@@ -1,0 +1,77 @@
+"""sweeps/window_19200.sh: the stage chain, its resume rules and the report, with ``python`` replaced by a
+stub that records each command and leaves what a finished (or stopped) stage leaves."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "sweeps" / "window_19200.sh"
+
+# A finished train run leaves checkpoints/last.ckpt and metrics.json; one stopped part-way (STOP_IN names
+# its folder) only last.ckpt, and fails. prepare leaves the cache folder real_report then reads.
+STUB = r"""#!/usr/bin/env bash
+echo "$*" >> "$CALLS"
+case "$2" in
+  trailtr_pl.train)
+    for arg in "$@"; do case "$arg" in hydra.run.dir=*) folder="${arg#hydra.run.dir=}";; esac; done
+    mkdir -p "$folder/checkpoints" && touch "$folder/checkpoints/last.ckpt"
+    if [[ -n "${STOP_IN:-}" && "$folder" == *"$STOP_IN" ]]; then exit 3; fi
+    touch "$folder/metrics.json";;
+  trailtr_pl.prepare) mkdir -p outputs/cache/sim_organic_short-val-0123456789;;
+esac
+"""
+
+pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="the script is a bash script")
+
+
+def _run(repo: Path, *, stop_in: str | None = None) -> tuple[int, list[str]]:
+    calls = repo / "calls.txt"
+    calls.unlink(missing_ok=True)
+    env = {**os.environ, "PATH": f"{repo / 'bin'}{os.pathsep}{os.environ['PATH']}", "CALLS": str(calls)}
+    env.pop("WINDOW_STAGE_OVERRIDES", None)
+    if stop_in:
+        env["STOP_IN"] = stop_in
+    done = subprocess.run(["bash", str(repo / "sweeps" / SCRIPT.name), "0"], env=env, capture_output=True, text=True)
+    return done.returncode, calls.read_text().splitlines() if calls.exists() else []
+
+
+@pytest.fixture
+def repo(tmp_path: Path) -> Path:
+    (tmp_path / "sweeps").mkdir()
+    shutil.copy(SCRIPT, tmp_path / "sweeps" / SCRIPT.name)
+    (tmp_path / "bin").mkdir()
+    (tmp_path / "bin" / "python").write_text(STUB)
+    (tmp_path / "bin" / "python").chmod(0o755)
+    return tmp_path
+
+
+def test_stages_chain_resume_and_report(repo: Path) -> None:
+    root = "outputs/window_19200/s0"
+    length = "trainer.max_epochs=32 trainer.check_val_every_n_epoch=16"
+    code, calls = _run(repo, stop_in="stage2")  # the second stage is stopped part-way
+    assert code == 3
+    assert calls == [
+        f"-m trailtr_pl.train experiment=quickstart_window {length} seed=0 hydra.run.dir={root}/stage1",
+        f"-m trailtr_pl.train experiment=quickstart_window {length} seed=0 hydra.run.dir={root}/stage2 "
+        f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage1/checkpoints/last.ckpt",
+    ]
+
+    code, calls = _run(repo)  # run again: stage 1 is skipped, stage 2 resumes, stage 3 starts from it
+    assert code == 0
+    assert calls == [
+        f"-m trailtr_pl.train experiment=quickstart_window {length} seed=0 hydra.run.dir={root}/stage2 "
+        f"module.lr=5.0e-4 module.warmup_steps=50 ckpt_path=last",
+        f"-m trailtr_pl.train experiment=quickstart_window {length} seed=1 hydra.run.dir={root}/stage3 "
+        f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage2/checkpoints/last.ckpt",
+        "-m trailtr_pl.prepare dataset=sim_organic_short",
+        f"-m trailtr_pl.real_report ckpt={root}/stage3/checkpoints/last.ckpt "
+        "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
+    ]
+
+    code, calls = _run(repo)  # everything finished and cached: only the report
+    assert code == 0 and len(calls) == 1 and calls[0].startswith("-m trailtr_pl.real_report")
