@@ -9,7 +9,7 @@ import pytest
 
 from trailtr_pl.format import Lane
 from trailtr_pl.geometry import sample_polylines
-from trailtr_pl.mapping.map_metric import MapMetricSettings, map_metrics, unmapped_samples
+from trailtr_pl.mapping.map_metric import MapMetricSettings, map_metrics, match_samples
 
 
 def _map(shift: tuple[float, float] = (0.0, 0.0), reverse: bool = False) -> list[Lane]:
@@ -93,12 +93,12 @@ def test_length_beyond_the_gt_map_is_reported_apart() -> None:
     assert map_metrics(gt, gt)["pred_km_unmapped"] == 0.0 and map_metrics(gt, gt)["precision_mapped"] == 1.0
 
 
-def test_unmapped_samples_agree_with_exact_distances() -> None:
+def test_samples_beyond_the_map_agree_with_exact_distances() -> None:
     rng = np.random.default_rng(3)
     reference = [Lane(f"r{i}", "lane", np.cumsum(rng.normal(0, 8, (5, 2)), axis=0), ()) for i in range(4)]
     lanes = [Lane(f"p{i}", "lane", rng.uniform(-30, 30, (2, 2)) + rng.uniform(-20, 20, 2), ()) for i in range(30)]
     settings = MapMetricSettings(unmapped_m=4.0)
-    beyond = unmapped_samples(lanes, reference, settings=settings)
+    beyond = match_samples(lanes, reference, settings=settings).unmapped
     samples = sample_polylines([lane.points for lane in lanes], settings.step_m)
     exact = np.array([min(_distance_to_polyline(p, lane.points) for lane in reference) for p in samples.xy])
     assert beyond.shape == exact.shape and beyond.any() and (~beyond).any()

@@ -14,7 +14,7 @@ from typing import Any
 from trailtr_pl.mapping.map_score import metric_settings, score_map
 
 
-def format_table(scores: dict[str, float]) -> str:
+def format_table(scores: dict[str, float], *, unmapped_m: float) -> str:
     def cell(value: float) -> str:
         return "  nan" if math.isnan(value) else f"{value:.3f}"
 
@@ -26,7 +26,7 @@ def format_table(scores: dict[str, float]) -> str:
                       f"pred {scores['pred_km']:.3f} km / {int(scores['pred_lanes'])} lanes / "
                       f"{int(scores['pred_links'])} links; gt (recall) {scores['gt_km']:.3f} km / {int(scores['gt_lanes'])} "
                       f"lanes / {int(scores['gt_links'])} links",
-                      f"pred beyond the GT map (over {scores['unmapped_m']:g} m from every GT lane) "
+                      f"pred beyond the GT map (over {unmapped_m:g} m from every GT lane) "
                       f"{scores['pred_km_unmapped']:.3f} km; precision without it {cell(scores['precision_mapped'])}"])
 
 
@@ -34,7 +34,7 @@ def run(cfg: Any) -> dict[str, float]:
     """``score_map`` of ``cfg.pred`` against ``cfg.gt``, printed and written as json."""
     scores = score_map(cfg.pred, cfg.gt, settings=metric_settings(cfg), supported_only=bool(cfg.supported_only),
                        min_support_fraction=float(cfg.min_support_fraction))
-    print(format_table({**scores, "unmapped_m": float(cfg.unmapped_m)}))
+    print(format_table(scores, unmapped_m=float(cfg.unmapped_m)))
     out = Path(cfg.out) if cfg.out else Path(cfg.paths.output_dir) / "metrics.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({k: (None if math.isnan(v) else v) for k, v in scores.items()}, indent=1))

@@ -59,6 +59,7 @@ class SampleMatch:
     arc: np.ndarray  # (T,) arc length of the sample along its lane
     weight: np.ndarray  # (T,) length the sample stands for
     matched_lane: np.ndarray  # (T,) index of the matched lane in the other map, -1 if unmatched
+    unmapped: np.ndarray  # (T,) bool: farther than unmapped_m from every lane of the other map, any direction
 
 
 def match_samples(lanes: Sequence[Lane], reference: Sequence[Lane], *,
@@ -73,10 +74,13 @@ def match_samples(lanes: Sequence[Lane], reference: Sequence[Lane], *,
         lane_offset = np.repeat(first_cum, np.diff(np.r_[starts, len(samples.weight)]))
     arc = cumulative - lane_offset - samples.weight / 2
     matched = np.full(len(samples.weight), -1, dtype=np.int64)
+    unmapped = np.full(len(samples.weight), not reference)
     if reference and len(samples.weight):
         ref = sample_polylines([lane.points for lane in reference], settings.step_m / 5)
+        tree = cKDTree(ref.xy)
+        unmapped = ~np.isfinite(tree.query(samples.xy, distance_upper_bound=settings.unmapped_m)[0])
         k = min(settings.neighbours, len(ref.owner))
-        distance, index = cKDTree(ref.xy).query(samples.xy, k=k, distance_upper_bound=settings.tol_m)
+        distance, index = tree.query(samples.xy, k=k, distance_upper_bound=settings.tol_m)
         distance, index = distance.reshape(len(samples.xy), k), index.reshape(len(samples.xy), k)
         found = np.isfinite(distance)
         safe = np.where(found, index, 0)
@@ -86,7 +90,7 @@ def match_samples(lanes: Sequence[Lane], reference: Sequence[Lane], *,
         rows = np.arange(len(samples.xy))
         hit = ok[rows, best]
         matched[hit] = ref.owner[safe[rows, best]][hit]
-    return SampleMatch(samples.owner, arc, samples.weight, matched)
+    return SampleMatch(samples.owner, arc, samples.weight, matched, unmapped)
 
 
 def _preserved_links(lanes: Sequence[Lane], reference: Sequence[Lane], match: SampleMatch,
@@ -148,28 +152,13 @@ def map_metrics(pred: Sequence[Lane], gt: Sequence[Lane], *,
     topo_r_hits, gt_links = _preserved_links(gt, pred, gt_match, settings)
     topo_p = topo_p_hits / pred_links if pred_links else float("nan")
     topo_r = topo_r_hits / gt_links if gt_links else float("nan")
-    unmapped = unmapped_samples(pred, gt, settings=settings)
     matched = pred_match.weight[pred_match.matched_lane >= 0].sum()
     return {"precision": precision, "recall": recall, "f1": f1_score(precision, recall),
             "topo_precision": topo_p, "topo_recall": topo_r, "topo_f1": f1_score(topo_p, topo_r),
             "pred_km": pred_km, "gt_km": gt_km, "pred_lanes": float(len(pred)), "gt_lanes": float(len(gt)),
             "pred_links": float(pred_links), "gt_links": float(gt_links),
-            "pred_km_unmapped": float(pred_match.weight[unmapped].sum()) / 1000,
-            "precision_mapped": _share(matched, pred_match.weight[~unmapped].sum())}
-
-
-def unmapped_samples(lanes: Sequence[Lane], reference: Sequence[Lane], *,
-                     settings: MapMetricSettings = MapMetricSettings()) -> np.ndarray:
-    """(T,) bool over the samples of ``lanes`` (``match_samples``' order): farther than
-    ``settings.unmapped_m`` from every lane of ``reference``, in any direction."""
-    samples = sample_polylines([lane.points for lane in lanes], settings.step_m)
-    if not reference:
-        return np.ones(len(samples.weight), dtype=bool)
-    if not len(samples.weight):
-        return np.zeros(0, dtype=bool)
-    ref = sample_polylines([lane.points for lane in reference], settings.step_m / 5)
-    distance, _ = cKDTree(ref.xy).query(samples.xy, distance_upper_bound=settings.unmapped_m)
-    return ~np.isfinite(distance)
+            "pred_km_unmapped": float(pred_match.weight[pred_match.unmapped].sum()) / 1000,
+            "precision_mapped": _share(matched, pred_match.weight[~pred_match.unmapped].sum())}
 
 
 def _share(part: float, whole: float) -> float:
