@@ -14,6 +14,14 @@ task_name: trail_stats
 split: train
 compare_split: val           # the split of the compared dataset (the real presets define train and val)
 rebuild: false               # as in prepare: build the source splits again
+# Where the first dataset's tile statistics (trail amount per lane-km, lane length and GT lines per tile,
+# GT inside the trail mask) come from: `grid`, the fixed evaluation tiles of its recordings, or
+# `training`, the first `training_tiles` augmented tiles as training draws them with the `data`
+# settings (random centre and rotation, keep fraction, recording window, trail randomisation), e.g.
+#   python -m trailtr_pl.trail_stats experiment=quickstart_window tiles=training dataset@compare=av2 ...
+# The other statistics (per trail, row and moving point) are always the recordings'.
+tiles: grid
+training_tiles: 2000
 
 stats:
   min_speed_mps: 2.0         # moving points (speed of motion from the positions), for lane match and headings

@@ -12,24 +12,26 @@ import pytest
 
 from fixtures_lane_checks import REAL_DATA
 from hydra_overrides import SMALL_TILE
-from trailtr_pl.data.tiles import grid_tiles
 from trailtr_pl.errors import ConfigError
 from trailtr_pl.format import DatasetMeta, Lane, TrailFormatError, make_trails, read_dataset, write_dataset
 from trailtr_pl.grid import PAPER_GRID
 from trailtr_pl.trail_stats import (
     STATISTICS,
+    TILE_STATISTICS,
     StatsSettings,
+    TileRecord,
     compare_statistics,
-    driven_length_per_tile,
+    inside_tile,
     ks_distance,
-    lane_length_per_tile,
-    lattice_tile_index,
+    lane_length_in_tile,
     match_points_to_lanes,
     measure_dataset,
+    measure_training_tiles,
     per_trail,
     range_coverage,
     sample_gaps,
-    tile_counts,
+    tile_statistics,
+    tile_trail_amount,
     trail_stats,
 )
 
@@ -100,52 +102,65 @@ def test_per_trail_and_gaps_match_the_reference():
     assert len(sample_gaps(codes, t)) == len(ids) - len(sizes)
 
 
+def reference_inside(point, tile):
+    """The tile's rectangle in its own frame, one point at a time: rotate by -theta about the centre."""
+    dx, dy = point[0] - tile.cx, point[1] - tile.cy
+    u = math.cos(tile.theta) * dx + math.sin(tile.theta) * dy
+    v = -math.sin(tile.theta) * dx + math.cos(tile.theta) * dy
+    return -tile.width_m / 2 <= u < tile.width_m / 2 and -tile.height_m / 2 <= v < tile.height_m / 2
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_lattice_tile_index_matches_rectangle_tests(seed):
-    """Against the literal half-open rectangle test of each tile (with empty tiles left out)."""
+def test_trail_amount_of_a_rotated_tile_matches_the_reference(seed):
+    """Trails, points and metres driven of a rotated tile against a loop over the segments."""
+    from trailtr_pl.data.raster import Segments
+    from trailtr_pl.data.tiles import Tile
+
     rng = np.random.default_rng(seed)
-    occupied = rng.uniform([0, 0], [200, 90], (40, 2))
-    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, resolution_m=0.3, occupied=occupied)
-    centres = np.array([[tile.cx, tile.cy] for tile in tiles])
-    points = rng.uniform([-30, -30], [230, 120], (3000, 2))
-    expected = np.full(len(points), -1)
-    for k, (cx, cy) in enumerate(centres):
-        inside = (points[:, 0] >= cx - 30) & (points[:, 0] < cx + 30) & (points[:, 1] >= cy - 15) & (points[:, 1] < cy + 15)
-        assert np.all(expected[inside] == -1)
-        expected[inside] = k
-    np.testing.assert_array_equal(lattice_tile_index(points, centres, 60.0, 30.0), expected)
+    tile = Tile(cx=rng.uniform(-5, 5), cy=rng.uniform(-5, 5), theta=rng.uniform(-np.pi, np.pi), width_m=60.0,
+                height_m=30.0, resolution_m=0.5)
+    start = rng.uniform(-50, 50, (400, 2))
+    end = start + rng.normal(0, 3, (400, 2))
+    trail = rng.integers(0, 30, 400)
+    segments = Segments(start, end, np.zeros(400), np.full(400, 5.0), np.full(400, 1.8), trail)
+    trails, points, driven = set(), 0, 0.0
+    for k in range(400):
+        if reference_inside(start[k], tile):
+            trails.add(int(trail[k]))
+            points += 1
+            driven += math.hypot(*(end[k] - start[k]))
+    assert tile_trail_amount(segments, tile) == (len(trails), points, pytest.approx(driven))
+    np.testing.assert_array_equal(inside_tile(start, tile), [reference_inside(x, tile) for x in start])
 
 
-def test_lattice_tile_index_refuses_overlapping_tiles():
-    tiles = grid_tiles((0.0, 0.0, 200.0, 90.0), width_m=60.0, height_m=30.0, resolution_m=0.3, stride_fraction=0.5)
-    centres = np.array([[tile.cx, tile.cy] for tile in tiles])
-    with pytest.raises(ValueError, match="lattice"):
-        lattice_tile_index(np.zeros((1, 2)), centres, 60.0, 30.0)
+def test_lane_length_in_a_rotated_tile():
+    """A 100 m lane through the centre of a tile turned by 30 degrees, along the tile's long axis: the
+    tile's 60 m of it; along the short axis: 30 m; beside the tile: none."""
+    from trailtr_pl.data.tiles import Tile
+    from trailtr_pl.geometry import sample_polylines
+
+    tile = Tile(cx=10.0, cy=-4.0, theta=np.radians(30), width_m=60.0, height_m=30.0, resolution_m=0.5)
+    along = tile.tile_to_world(np.array([[-50.0, 1.0], [50.0, 1.0]]))
+    across = tile.tile_to_world(np.array([[3.0, -50.0], [3.0, 50.0]]))
+    beside = tile.tile_to_world(np.array([[-50.0, 20.0], [50.0, 20.0]]))
+    for line, metres in ((along, 60.0), (across, 30.0), (beside, 0.0)):
+        assert lane_length_in_tile(sample_polylines([line], 0.25), tile) == pytest.approx(metres, abs=0.25)
 
 
-def test_tile_counts_are_rows_and_distinct_trails():
-    tile_of_row = np.array([0, 0, 0, 1, -1, 1, 2, 2])
-    codes = np.array([0, 0, 1, 1, 1, 2, 2, 2])
-    points, trails = tile_counts(tile_of_row, codes, 4)
-    np.testing.assert_array_equal(points, [3, 2, 2, 0])
-    np.testing.assert_array_equal(trails, [2, 2, 1, 0])
-
-
-def test_driven_length_per_tile_counts_steps_from_the_tile_within_a_trail():
-    xy = np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 5.0], [100.0, 5.0], [0.0, 0.0], [0.0, 2.0]])
-    codes = np.array([0, 0, 0, 0, 1, 1])
-    tile_of_row = np.array([0, 1, 1, 0, 1, -1])
-    # trail 0: 5 m from tile 0, 1 m from tile 1, the 97 m gap left out, none from its last row;
-    # trail 1: 2 m from tile 1; the step from trail 0's last row to trail 1's first is no step
-    np.testing.assert_allclose(driven_length_per_tile(tile_of_row, codes, xy, 3, max_step_m=50.0), [5.0, 3.0, 0.0])
-
-
-def test_lane_length_per_tile():
-    """A lane along y = 5 from x = 10 to 100 over two 60 m tiles: 50 m in the first, 40 m in the second."""
-    centres = np.array([[30.0, 0.0], [90.0, 0.0]])
-    lanes = [np.array([[10.0, 5.0], [40.0, 5.0], [100.0, 5.0]]), np.array([[0.0, 40.0], [50.0, 40.0]])]
-    np.testing.assert_allclose(lane_length_per_tile(lanes, centres, 60.0, 30.0, step_m=0.25), [50.0, 40.0],
-                               atol=0.25)
+def test_tile_statistics_per_lane_km_only_over_tiles_with_enough_lane():
+    records = [TileRecord(500.0, 10, 200, 1000.0, np.array([1.0, 0.5])),
+               TileRecord(10.0, 3, 30, 40.0, np.zeros(0)),  # too little lane for the per-lane-km figures
+               TileRecord(100.0, 0, 0, 0.0, np.array([0.9]))]
+    values = tile_statistics(records, min_tile_lane_m=30.0)
+    assert set(values) == set(TILE_STATISTICS)
+    np.testing.assert_allclose(values["trails_per_lane_km"], [20.0, 0.0])
+    np.testing.assert_allclose(values["points_per_lane_km"], [400.0, 0.0])
+    np.testing.assert_allclose(values["trail_km_per_lane_km"], [2.0, 0.0])
+    np.testing.assert_allclose(values["lane_km_per_tile"], [0.5, 0.01, 0.1])
+    np.testing.assert_array_equal(values["gt_lines_per_tile"], [2, 0, 1])
+    np.testing.assert_array_equal(values["tile_has_gt"], [1, 0, 1])
+    np.testing.assert_array_equal(values["gt_in_trail_mask"], [1.0, 0.5, 0.9])
+    np.testing.assert_array_equal(values["gt_mostly_in_trail_mask"], [1, 0, 1])
 
 
 def test_offset_sign_is_right_of_the_driving_direction():
@@ -406,3 +421,110 @@ def test_gt_share_inside_the_trail_mask(tmp_path):
     assert w["gt_lines_per_tile"].sum() == v["gt_lines_per_tile"].sum()  # no GT line lost
     assert w["gt_in_trail_mask"].min() < 0.2  # the tile beyond x = 130 m: its eastbound line has no trail
     assert w["gt_mostly_in_trail_mask"].mean() < v["gt_mostly_in_trail_mask"].mean()
+
+
+# ---------------------------------------------------------------------------------------------------
+# The augmented training tiles
+# ---------------------------------------------------------------------------------------------------
+
+
+def _training_tiles(dataset, *, keep_fraction=(1.0, 1.0), window=None):
+    from trailtr_pl.data.dataset import RandomTileDataset, TargetSettings, prepare_trails
+    from trailtr_pl.grid import GridSpec
+
+    grid = GridSpec(tile_width_m=60.0, tile_height_m=30.0, resolution_m=0.5, bins=1, speed_channel=False)
+    targets = TargetSettings(min_kept_support_fraction=0.5)
+    source = prepare_trails(dataset, targets=targets)
+    return RandomTileDataset([source], grid=grid, tiles_per_epoch=50, targets=targets,
+                             keep_fraction=keep_fraction, window=window, seed=3), grid, targets
+
+
+def test_training_tiles_with_nothing_dropped_measure_like_the_grid_tiles(tmp_path):
+    """Keeping every trail, a training tile's statistics are those of its tile measured on all segments
+    near it, with the GT lines of the lane graph: the per-tile code of the grid path, tile by tile."""
+    from trailtr_pl.data.dataset import mask_support
+    from trailtr_pl.data.raster import rasterise_with_mask
+    from trailtr_pl.data.targets import tile_targets
+    from trailtr_pl.geometry import sample_polylines
+
+    dataset = read_dataset(_road_dataset(tmp_path / "road"))
+    tiles, grid, targets = _training_tiles(dataset)
+    source = tiles.sources[0]
+    lanes = [lane.points for lane in dataset.lanes]
+    records = []
+    for index in range(30):
+        tile = tiles.draw(index).tile
+        segments = source.segments.take(source.index.query(tile))
+        lines = tile_targets(source.graph, tile, num_points=grid.num_points).points
+        inside = np.zeros(0)
+        if len(lines):
+            _, mask = rasterise_with_mask(segments, tile, bins=1, speed_channel=False, sigma=grid.sigma)
+            lines = lines[mask_support(lines, mask, tile) >= 0.5]
+            inside = mask_support(lines, mask, tile)
+        records.append(TileRecord(lane_length_in_tile(sample_polylines(lanes, 0.5), tile),
+                                  *tile_trail_amount(segments, tile), gt_in_mask=inside))
+    expected = tile_statistics(records, min_tile_lane_m=30.0)
+    measured = measure_training_tiles(tiles, [lanes], count=30).values
+    assert set(measured) == set(TILE_STATISTICS)
+    for name in TILE_STATISTICS:
+        np.testing.assert_allclose(measured[name], expected[name], err_msg=name)
+    assert measured["trail_km_per_lane_km"].max() > 0
+
+
+def test_training_tiles_that_keep_a_share_of_the_trails_have_fewer(tmp_path):
+    """The same seeds draw the same tiles; keeping 30 % of the trails, no tile has more of them and the
+    split as a whole has fewer, as has one with a short recording window."""
+    from trailtr_pl.data.randomise import RecordingWindow
+
+    dataset = read_dataset(_road_dataset(tmp_path / "road"))
+    lanes = [[lane.points for lane in dataset.lanes]]
+    full = measure_training_tiles(_training_tiles(dataset)[0], lanes, count=40).values
+    some = measure_training_tiles(_training_tiles(dataset, keep_fraction=(0.3, 0.3))[0], lanes, count=40).values
+    short = measure_training_tiles(_training_tiles(dataset, window=RecordingWindow(probability=1.0, seconds=(2.0, 2.0)))[0],
+                                   lanes, count=40).values
+    np.testing.assert_array_equal(some["lane_km_per_tile"], full["lane_km_per_tile"])
+    assert np.all(some["trails_per_lane_km"] <= full["trails_per_lane_km"])
+    assert some["trail_km_per_lane_km"].sum() < full["trail_km_per_lane_km"].sum()
+    assert short["trail_km_per_lane_km"].sum() < full["trail_km_per_lane_km"].sum()
+
+
+def test_drawn_training_tile_is_the_sample_the_loader_gets(tmp_path):
+    """``draw`` gives the very sample of ``__getitem__``, and its segments are what that sample's grid
+    rasterises."""
+    from dataclasses import asdict
+
+    import torch
+
+    from trailtr_pl.data.raster import RasterSettings, rasterise_with_mask
+
+    dataset = read_dataset(_road_dataset(tmp_path / "road"))
+    tiles, grid, _ = _training_tiles(dataset, keep_fraction=(0.3, 1.0))
+    for index in (0, 7, 63):  # 63: an index of the second epoch
+        drawn, sample = tiles.draw(index), tiles[index]
+        assert torch.equal(drawn.sample["grid"], sample["grid"])
+        assert torch.equal(drawn.sample["gt_points"], sample["gt_points"])
+        raster, _ = rasterise_with_mask(drawn.segments, drawn.tile, **asdict(RasterSettings.of_grid(grid)))
+        np.testing.assert_array_equal(raster, sample["grid"].numpy())
+
+
+def test_entry_point_measures_training_tiles(compose_cfg, tiny_town, capsys):
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", "tiles=training", "training_tiles=25",
+                       "dataset@compare=folder", f"compare.path={tiny_town}", *SMALL_TILE], config_name="trail_stats")
+    record = trail_stats(cfg)
+    first = record["datasets"][0]
+    assert record["tiles"] == "training" and record["training_tiles"] == 25
+    assert first["name"].endswith("(training tiles)") and first["counts"]["training_tiles"] == 25
+    assert first["summaries"]["lane_km_per_tile"]["n"] == 25
+    assert first["summaries"]["track_points"] == record["datasets"][1]["summaries"]["track_points"]  # recordings'
+    assert "25 training tiles drawn as training draws them" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["tiles=training", "data.augment=false"], "tiles=training: data.augment is false"),
+    (["tiles=random"], "tiles: must be one of grid, training, got 'random'"),
+    (["tiles=training", "training_tiles=0"], "training_tiles=0"),
+])
+def test_bad_tile_source_is_a_config_error(compose_cfg, tiny_town, overrides, message):
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", *overrides], config_name="trail_stats")
+    with pytest.raises(ConfigError, match=message):
+        trail_stats(cfg)

@@ -10,7 +10,8 @@ The split is read as training and evaluation read it (``prepare`` cache, ``read_
 ground truth ``tile_targets`` of the support-filtered lanes). Statistics, pooled over the split's folders:
 
 - per tile of the grid: moving trails, moving trail points and km driven per km of map lane in the
-  tile (rows at >= ``data.min_speed_mps``, the ones the trail grid rasterises; tiles with at least
+  tile, counted on the segments the trail grid rasterises (moving at >= ``data.min_speed_mps``,
+  tracking gaps left out; a segment belongs to the tile its start lies in; tiles with at least
   ``min_tile_lane_m`` of lane), km of map lane, GT lines, and whether the tile has any GT line;
 - per GT line of those tiles: the share of its length inside the trail mask (the cells some trail
   footprint covers, as the masked AP uses it), and whether that share is at least 80 %: short
@@ -28,6 +29,12 @@ ground truth ``tile_targets`` of the support-filtered lanes). Statistics, pooled
 Signs: the lateral offset is positive towards the kerb (right of the driving direction in right-hand
 traffic, left in left-hand traffic, from ``meta.json``'s ``lefthand``) and headings are positive
 counter-clockwise, mirrored the same way, so a left-hand town and its right-hand twin measure alike.
+
+With ``tiles=training`` the first dataset's tile statistics (``TILE_STATISTICS``) come instead from the
+first ``training_tiles`` augmented tiles that the ``data`` settings draw (``measure_training_tiles``):
+random centre and rotation, the kept share of the trails, any recording window or trail randomisation,
+and the GT lines that the sample keeps. That is the trail amount a model is trained on, which the
+keep fraction and the recording window cut well below the recordings'.
 
 With ``dataset@compare=PRESET`` the second dataset (split ``compare_split``) is measured the same way and
 every statistic is compared: medians (means for shares) side by side, their ratio, the two-sample
@@ -61,8 +68,11 @@ from scipy.spatial import cKDTree
 from trailtr_pl.geometry import point_segment_distance, sample_polylines, wrap_angle
 
 if TYPE_CHECKING:
-    from trailtr_pl.data.dataset import TargetSettings
+    from trailtr_pl.data.dataset import RandomTileDataset, TargetSettings
+    from trailtr_pl.data.raster import Segments
+    from trailtr_pl.data.tiles import Tile
     from trailtr_pl.format import TrailDataset
+    from trailtr_pl.geometry import PolylineSamples
     from trailtr_pl.grid import GridSpec
 
 # name -> (label, unit, level, kind): kind "values" (a distribution of magnitudes), "signed" (a distribution
@@ -89,7 +99,8 @@ STATISTICS: dict[str, tuple[str, str, str, str]] = {
     "heading_vs_lane_deg": ("heading of motion minus lane heading", "deg", "moving point", "signed"),
     "yaw_vs_motion_deg": ("recorded yaw minus heading of motion", "deg", "moving point", "signed"),
 }
-MAX_STEP_M = 50.0  # prepare_trails' max_segment_m: a longer step between two samples is a tracking gap
+TILE_SOURCES = ("grid", "training")  # where the first dataset's tile statistics come from (config key `tiles`)
+LANE_STEP_M = 0.5  # lanes are sampled this finely for their length inside a tile
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -137,64 +148,61 @@ def sample_gaps(codes: np.ndarray, t: np.ndarray) -> np.ndarray:
 # Per tile
 # ---------------------------------------------------------------------------------------------------
 
-def lattice_tile_index(points: np.ndarray, centres: np.ndarray, width_m: float, height_m: float) -> np.ndarray:
-    """(P,) index of the tile holding each point, -1 for none.
-
-    ``centres`` (T, 2) are axis-aligned tiles of ``width_m`` x ``height_m`` laid edge to edge on one
-    lattice (``grid_tiles`` with stride 1, possibly with empty tiles left out). A tile covers
-    ``[cx - w/2, cx + w/2) x [cy - h/2, cy + h/2)``, as ``Tile`` does.
-    """
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
-    out = np.full(len(points), -1, dtype=np.int64)
-    if len(centres) == 0 or len(points) == 0:
-        return out
-    size = np.array([width_m, height_m], dtype=np.float64)
-    corner = centres.min(axis=0) - size / 2
-    cells = np.rint((centres - size / 2 - corner) / size).astype(np.int64)
-    if not np.allclose(corner + cells * size + size / 2, centres, rtol=0.0, atol=1e-6 * size.max()):
-        raise ValueError("lattice_tile_index: tile centres are not on one edge-to-edge lattice of the tile size")
-    shape = cells.max(axis=0) + 1
-    table = np.full(int(shape[0]) * int(shape[1]), -1, dtype=np.int64)
-    table[cells[:, 0] * shape[1] + cells[:, 1]] = np.arange(len(centres))
-    cell = np.floor((points - corner) / size).astype(np.int64)
-    inside = np.all((cell >= 0) & (cell < shape), axis=1)
-    out[inside] = table[cell[inside, 0] * shape[1] + cell[inside, 1]]
-    return out
+def inside_tile(xy: np.ndarray, tile: Tile) -> np.ndarray:
+    """(P,) whether each world point lies in ``tile``: ``[-w/2, w/2) x [-h/2, h/2)`` in its own frame, as
+    the grid's cells cover it."""
+    uv = tile.world_to_tile(np.asarray(xy, dtype=np.float64).reshape(-1, 2))
+    half_w, half_h = tile.width_m / 2, tile.height_m / 2
+    return (uv[:, 0] >= -half_w) & (uv[:, 0] < half_w) & (uv[:, 1] >= -half_h) & (uv[:, 1] < half_h)
 
 
-def tile_counts(tile_of_row: np.ndarray, codes: np.ndarray, num_tiles: int) -> tuple[np.ndarray, np.ndarray]:
-    """(T,) rows and (T,) distinct trails of each tile, from the (N,) tile of each row (-1: none)."""
-    tile_of_row, codes = np.asarray(tile_of_row, dtype=np.int64), np.asarray(codes, dtype=np.int64)
-    inside = tile_of_row >= 0
-    points = np.bincount(tile_of_row[inside], minlength=num_tiles)
-    pairs = np.unique(tile_of_row[inside] * (int(codes.max(initial=0)) + 1) + codes[inside])
-    trails = np.bincount(pairs // (int(codes.max(initial=0)) + 1), minlength=num_tiles)
-    return points.astype(np.float64), trails.astype(np.float64)
+def tile_trail_amount(segments: Segments, tile: Tile) -> tuple[float, float, float]:
+    """Moving trails, moving points and metres driven in ``tile``, counted on the segments its trail grid
+    rasterises (moving, tracking gaps left out, after any augmentation): a segment belongs to the tile
+    its start lies in, so a point is a segment start and a trail counts if one of its segments does."""
+    inside = inside_tile(segments.start, tile)
+    driven = np.hypot(*(segments.end[inside] - segments.start[inside]).T).sum() if inside.any() else 0.0
+    return float(np.unique(segments.trail[inside]).size), float(inside.sum()), float(driven)
 
 
-def driven_length_per_tile(tile_of_row: np.ndarray, codes: np.ndarray, xy: np.ndarray, num_tiles: int, *,
-                           max_step_m: float = np.inf) -> np.ndarray:
-    """(T,) metres driven from the rows of each tile to the next row of the same trail (steps longer
-    than ``max_step_m`` left out), from the (N,) tile of each row (-1: not counted)."""
-    tile_of_row = np.asarray(tile_of_row, dtype=np.int64)
-    codes = np.asarray(codes)
-    if len(codes) < 2:
-        return np.zeros(num_tiles)
-    step = np.hypot(*np.diff(np.asarray(xy, dtype=np.float64).reshape(-1, 2), axis=0).T)
-    counted = (codes[1:] == codes[:-1]) & (tile_of_row[:-1] >= 0) & (step <= max_step_m)
-    return np.bincount(tile_of_row[:-1][counted], weights=step[counted], minlength=num_tiles)
+def lane_length_in_tile(lanes: PolylineSamples, tile: Tile) -> float:
+    """Metres of the sampled lanes inside ``tile`` (to within the sample step at its edges)."""
+    return float(lanes.weight[inside_tile(lanes.xy, tile)].sum())
 
 
-def lane_length_per_tile(polylines: Sequence[np.ndarray], centres: np.ndarray, width_m: float, height_m: float,
-                         *, step_m: float = 0.5) -> np.ndarray:
-    """(T,) metres of the polylines inside each lattice tile (to within ``step_m`` at tile edges)."""
-    if len(polylines) == 0 or len(centres) == 0:
-        return np.zeros(len(centres))
-    samples = sample_polylines(list(polylines), step_m)
-    tile = lattice_tile_index(samples.xy, centres, width_m, height_m)
-    inside = tile >= 0
-    return np.bincount(tile[inside], weights=samples.weight[inside], minlength=len(centres))
+@dataclass
+class TileRecord:
+    """What the tile statistics need from one tile: map lane (m), moving trails and points and metres
+    driven (``tile_trail_amount``), and the share of each GT line's length inside the trail mask."""
+
+    lane_m: float
+    trails: float
+    points: float
+    driven_m: float
+    gt_in_mask: np.ndarray  # (N,) one per GT line of the tile
+
+
+def tile_statistics(records: Sequence[TileRecord], *, min_tile_lane_m: float) -> dict[str, np.ndarray]:
+    """The per-tile and per-GT-line statistics of ``STATISTICS`` from the tiles' records; the amounts per
+    lane-km only over tiles with at least ``min_tile_lane_m`` of map lane."""
+    lane_m = np.array([r.lane_m for r in records], dtype=np.float64)
+    trails, points, driven = (np.array([getattr(r, k) for r in records], dtype=np.float64)
+                              for k in ("trails", "points", "driven_m"))
+    gt = np.array([len(r.gt_in_mask) for r in records], dtype=np.float64)
+    enough = lane_m >= min_tile_lane_m
+    inside = np.concatenate([r.gt_in_mask for r in records]) if records else np.zeros(0)
+    return {"trails_per_lane_km": trails[enough] / (lane_m[enough] / 1000),
+            "points_per_lane_km": points[enough] / (lane_m[enough] / 1000),
+            "trail_km_per_lane_km": driven[enough] / lane_m[enough],
+            "lane_km_per_tile": lane_m / 1000,
+            "gt_lines_per_tile": gt,
+            "tile_has_gt": (gt > 0).astype(np.float64),
+            "gt_in_trail_mask": inside.astype(np.float64),
+            "gt_mostly_in_trail_mask": (inside >= 0.8).astype(np.float64)}
+
+
+TILE_STATISTICS = ("trails_per_lane_km", "points_per_lane_km", "trail_km_per_lane_km", "lane_km_per_tile",
+                   "gt_lines_per_tile", "tile_has_gt", "gt_in_trail_mask", "gt_mostly_in_trail_mask")
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -455,42 +463,63 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
         return out
     tiles = [tile for _, tile in GridTileDataset([prepared], grid=grid, targets=targets).tiles]
     tiles = [tiles[i] for i in _even(len(tiles), settings.max_tiles)]
-    centres = np.array([[tile.cx, tile.cy] for tile in tiles]).reshape(-1, 2)
-    width, height = grid.tile_size_m
-    lane_m = lane_length_per_tile(polylines, centres, width, height)
-    # Trail amount as the trail grid sees it: rows moving at >= data.min_speed_mps (parked cars are not
-    # rasterised), and the steps they start (<= MAX_STEP_M: longer ones are tracking gaps, as in prepare_trails).
-    row_tile = lattice_tile_index(xy, centres, width, height)
-    row_tile[~(speed >= settings.raster_min_speed_mps)] = -1
-    points, trail_counts = tile_counts(row_tile, codes, len(tiles))
-    driven = driven_length_per_tile(row_tile, codes, xy, len(tiles), max_step_m=MAX_STEP_M)
-    enough = lane_m >= settings.min_tile_lane_m
-    out.values["trails_per_lane_km"] = trail_counts[enough] / (lane_m[enough] / 1000)
-    out.values["points_per_lane_km"] = points[enough] / (lane_m[enough] / 1000)
-    out.values["trail_km_per_lane_km"] = driven[enough] / lane_m[enough]
-    out.values["lane_km_per_tile"] = lane_m / 1000
+    lane_samples = sample_polylines(polylines, LANE_STEP_M)
     iterator = tiles
     if progress and len(tiles) >= 100:
         from tqdm import tqdm
 
-        iterator = tqdm(tiles, desc=f"GT lines {dataset.meta.name}", unit="tile", leave=False)
-    gt, inside = [], []
+        iterator = tqdm(tiles, desc=f"tiles {dataset.meta.name}", unit="tile", leave=False)
+    records = []
     for tile in iterator:
+        segments = prepared.segments.take(prepared.index.query(tile))
         lines = tile_targets(prepared.graph, tile, num_points=grid.num_points, max_paths=targets.max_paths).points
-        gt.append(len(lines))
+        inside = np.zeros(0)
         if len(lines):
             # The trail mask as evaluation draws it (footprints, dilated by the smoothing); one direction
             # channel and no speed suffice for the mask, at a sixth of the cost.
-            segments = prepared.segments.take(prepared.index.query(tile))
             _, mask = rasterise_with_mask(segments, tile, bins=1, speed_channel=False, sigma=grid.sigma,
                                           min_speed_mps=grid.min_speed_mps, min_footprint_m=grid.min_footprint_m)
-            inside.append(mask_support(np.asarray(lines), mask, tile))
-    gt = np.array(gt, dtype=np.float64)
-    out.values["gt_lines_per_tile"] = gt
-    out.values["gt_in_trail_mask"] = np.concatenate(inside) if inside else np.zeros(0)
-    out.values["gt_mostly_in_trail_mask"] = (out.values["gt_in_trail_mask"] >= 0.8).astype(np.float64)
-    out.values["tile_has_gt"] = (gt > 0).astype(np.float64)
+            inside = mask_support(np.asarray(lines), mask, tile)
+        records.append(TileRecord(lane_length_in_tile(lane_samples, tile), *tile_trail_amount(segments, tile),
+                                  gt_in_mask=inside))
+    out.values.update(tile_statistics(records, min_tile_lane_m=settings.min_tile_lane_m))
+    lane_m = np.array([r.lane_m for r in records])
     out.counts.update(tiles=len(tiles), lane_km=float(lane_m.sum() / 1000))
+    return out
+
+
+def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[np.ndarray]], *, count: int,
+                           settings: StatsSettings = StatsSettings(), name: str = "training tiles",
+                           progress: bool = False) -> DatasetValues:
+    """The tile statistics (``TILE_STATISTICS``) of the first ``count`` augmented training tiles, as the
+    training loader draws them: random centre, rotation and share of the trails, and any recording window
+    or trail randomisation of ``tiles``; the trails that the sample keeps and moves, and its GT lines after
+    its own support filter (``min_kept_support_fraction``), against its own trail mask.
+
+    Args:
+        tiles: the training dataset; indices ``0 .. count-1`` are its first epoch(s), seeded as in training.
+        lanes: for each of ``tiles.sources``, every map lane of that dataset (world polylines), supported or
+            not, as the grid tiles measure them.
+    """
+    from trailtr_pl.data.dataset import mask_support
+
+    if len(lanes) != len(tiles.sources):
+        raise ValueError(f"measure_training_tiles: {len(lanes)} lane lists for {len(tiles.sources)} datasets")
+    lane_samples = [sample_polylines(list(lines), LANE_STEP_M) for lines in lanes]
+    iterator = range(count)
+    if progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(iterator, desc=f"{name}", unit="tile", leave=False)
+    records = []
+    for index in iterator:
+        drawn = tiles.draw(index)
+        gt = drawn.sample["gt_points"].numpy()
+        inside = mask_support(gt, drawn.sample["mask"].numpy(), drawn.tile) if len(gt) else np.zeros(0)
+        records.append(TileRecord(lane_length_in_tile(lane_samples[drawn.source_index], drawn.tile),
+                                  *tile_trail_amount(drawn.segments, drawn.tile), gt_in_mask=inside))
+    out = DatasetValues(name, values=tile_statistics(records, min_tile_lane_m=settings.min_tile_lane_m))
+    out.counts.update(training_tiles=count)
     return out
 
 
@@ -679,6 +708,35 @@ def _measure_split(label: str, folders: Sequence[Path], settings: StatsSettings,
     return pool(label, parts)
 
 
+def _with_training_tiles(cfg: Any, recorded: DatasetValues, folders: Sequence[Path], grid: GridSpec,
+                         settings: StatsSettings, count: int) -> DatasetValues:
+    """``recorded`` with its tile statistics measured on ``count`` augmented training tiles of ``folders``,
+    drawn by the data module of ``cfg.data`` as training draws them (the rest stays the recordings')."""
+    from trailtr_pl.config import build_datamodule
+    from trailtr_pl.data.dataset import RandomTileDataset
+    from trailtr_pl.errors import ConfigError
+    from trailtr_pl.format import find_datasets, read_dataset
+
+    module = build_datamodule(cfg, grid, train_dirs=[str(f) for f in folders], val_dirs=[], test_dirs=[])
+    module.setup("fit")
+    tiles = module.datasets.get("train")
+    if not isinstance(tiles, RandomTileDataset):
+        raise ConfigError("tiles=training: data.augment is false, so training reads the fixed grid tiles, "
+                          "which tiles=grid measures already")
+    # The data module prepares the datasets found under each folder in this order.
+    lanes = [[lane.points for lane in (read_dataset(found, derive=False).lanes or [])]
+             for folder in folders for found in find_datasets(folder)]
+    began = time.perf_counter()
+    drawn = measure_training_tiles(tiles, lanes, count=count, settings=settings, progress=True,
+                                   name=f"{recorded.name} training tiles")
+    print(f"[trail_stats] {recorded.name}: {count:,} training tiles drawn as training draws them "
+          f"(keep fraction {list(tiles.keep_fraction)} {tiles.keep_scale}, recording window "
+          f"{'on' if tiles.window is not None else 'off'}, trail randomisation "
+          f"{'on' if tiles.randomise is not None else 'off'}; {time.perf_counter() - began:.1f} s)", flush=True)
+    return DatasetValues(f"{recorded.name} (training tiles)", values={**recorded.values, **drawn.values},
+                         counts={**recorded.counts, **drawn.counts}, notes=recorded.notes)
+
+
 def _resolved(cfg: Any, key: str) -> dict[str, Any]:
     """The dataset preset at ``key`` as plain containers; a missing value (``dataset=folder`` without
     ``dataset.path``) is a ConfigError naming it."""
@@ -721,7 +779,8 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
     from trailtr_pl.atomic import atomic_directory
     from trailtr_pl.config import build_datamodule, grid_from_config
     from trailtr_pl.dataset_cache import prepare_dataset, prepare_from_config
-    from trailtr_pl.settings import check_grid, check_split
+    from trailtr_pl.errors import ConfigError
+    from trailtr_pl.settings import check_grid, check_split, integer
 
     began = time.perf_counter()
     check_grid(cfg)
@@ -733,8 +792,14 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
     grid = grid_from_config(cfg)
     targets = build_datamodule(cfg, grid).targets  # only for its target settings: the ones training uses
 
-    datasets = [_measure_split(f"{cfg.dataset.name}/{split}", prepare_from_config(cfg, only=[split])[split],
-                               settings, grid, targets)]
+    tile_source = cfg.get("tiles", "grid")
+    if tile_source not in TILE_SOURCES:
+        raise ConfigError(f"tiles: must be one of {', '.join(TILE_SOURCES)}, got {tile_source!r}")
+    training_tiles = integer(cfg, "training_tiles", minimum=1)
+    folders = prepare_from_config(cfg, only=[split])[split]
+    datasets = [_measure_split(f"{cfg.dataset.name}/{split}", folders, settings, grid, targets)]
+    if tile_source == "training":
+        datasets[0] = _with_training_tiles(cfg, datasets[0], folders, grid, settings, training_tiles)
     if other is not None:
         folders = prepare_dataset(name=other["name"], splits=other.get("splits") or {}, cache_dir=cfg.paths.cache_dir,
                                   only=[compare_split], rebuild=bool(cfg.get("rebuild", False)))[compare_split]
@@ -750,7 +815,8 @@ def trail_stats(cfg: Any) -> dict[str, Any]:
 
     output_dir = Path(cfg.paths.output_dir)
     target = output_dir / "trail_stats"
-    meta = {"dataset": cfg.dataset.name, "split": split, "compare": None if compare_split is None else
+    meta = {"dataset": cfg.dataset.name, "split": split, "tiles": tile_source,
+            "training_tiles": training_tiles if tile_source == "training" else None, "compare": None if compare_split is None else
             cfg.compare.name, "compare_split": compare_split,
             "tile": {"width_m": grid.tile_width_m, "height_m": grid.tile_height_m},
             "wall_seconds": round(time.perf_counter() - began, 1)}

@@ -125,15 +125,14 @@ def sample_seed(*keys: int) -> int:
     return int(np.random.SeedSequence([int(k) for k in keys]).generate_state(2, np.uint32).view(np.uint64)[0] >> 1)
 
 
-def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets: TargetSettings,
-                  keep_fraction: float | None = None, rng: np.random.Generator | None = None,
-                  randomise: TrailRandomisation | None = None, window: RecordingWindow | None = None,
-                  meta: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The sample dict of one tile (module docstring). An active ``window`` first keeps only the segments
-    recorded in a short time window (``randomise.window_mask``); ``keep_fraction`` then keeps that share
-    of the tile's trails, whole trails chosen by ``rng``; an active ``randomise`` then perturbs the kept
-    trails (with ``rng``, see ``randomise.randomise_segments``), and the segment query is padded by how
-    far they can move."""
+def tile_segments(source: PreparedTrails, tile: Tile, *, keep_fraction: float | None = None,
+                  rng: np.random.Generator | None = None, randomise: TrailRandomisation | None = None,
+                  window: RecordingWindow | None = None) -> Segments:
+    """The segments a sample of ``tile`` draws (world frame). An active ``window`` first keeps only the
+    segments recorded in a short time window (``randomise.window_mask``); ``keep_fraction`` then keeps that
+    share of the tile's trails, whole trails chosen by ``rng``; an active ``randomise`` then perturbs the
+    kept trails (with ``rng``, see ``randomise.randomise_segments``), and the segment query is padded by
+    how far they can move."""
     active = randomise is not None and randomise.active
     nearby = source.index.query(tile, pad_m=randomise.reach_m) if active else source.index.query(tile)
     if window is not None and window.active and len(nearby):
@@ -147,10 +146,20 @@ def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets
         nearby = nearby[np.isin(source.segments.trail[nearby], kept)]
     if active:
         assert rng is not None, "randomising trails needs an rng"
-        segments = randomise_segments(source.segments, source.vertices(), nearby, rng, randomise,
-                                      lefthand=source.lefthand)
-    else:
-        segments = source.segments.take(nearby)
+        return randomise_segments(source.segments, source.vertices(), nearby, rng, randomise,
+                                  lefthand=source.lefthand)
+    return source.segments.take(nearby)
+
+
+def render_sample(source: PreparedTrails, tile: Tile, *, grid: GridSpec, targets: TargetSettings,
+                  keep_fraction: float | None = None, rng: np.random.Generator | None = None,
+                  randomise: TrailRandomisation | None = None, window: RecordingWindow | None = None,
+                  meta: dict[str, Any] | None = None, segments: Segments | None = None) -> dict[str, Any]:
+    """The sample dict of one tile (module docstring), drawn from ``tile_segments`` (the arguments up to
+    ``window`` are its), or from ``segments`` when given (already drawn, with the same arguments)."""
+    if segments is None:
+        segments = tile_segments(source, tile, keep_fraction=keep_fraction, rng=rng, randomise=randomise,
+                                 window=window)
     raster, mask = rasterise_with_mask(segments, tile, **asdict(RasterSettings.of_grid(grid)))
     points, points_norm, truncated = _targets(source, tile, targets, grid.num_points)
     if (keep_fraction is not None or (window is not None and window.active)) \
@@ -286,6 +295,10 @@ class RandomTileDataset(Dataset):
         return self.tiles_per_epoch
 
     def __getitem__(self, index: int) -> dict[str, Any]:
+        return self.draw(index).sample
+
+    def draw(self, index: int) -> TrainingTile:
+        """Sample ``index`` with what it was drawn from: its dataset, tile and segments."""
         epoch, item = divmod(int(index), self.tiles_per_epoch)
         epoch += self.epoch
         seed = sample_seed(self.seed, epoch, item)
@@ -295,6 +308,19 @@ class RandomTileDataset(Dataset):
         tile = sample_tile(rng, area=source.area, width_m=self.grid.tile_width_m, height_m=self.grid.tile_height_m,
                            resolution_m=self.grid.resolution_m, rotate=self.rotate)
         keep = sample_keep_fraction(rng, *self.keep_fraction, scale=self.keep_scale)
+        segments = tile_segments(source, tile, keep_fraction=keep, rng=rng, randomise=self.randomise,
+                                 window=self.window)
         meta = {"tile_index": item, "seed": seed, "epoch": epoch}
-        return render_sample(source, tile, grid=self.grid, targets=self.targets, keep_fraction=keep, rng=rng,
-                             randomise=self.randomise, window=self.window, meta=meta)
+        sample = render_sample(source, tile, grid=self.grid, targets=self.targets, keep_fraction=keep,
+                               window=self.window, meta=meta, segments=segments)
+        return TrainingTile(source_index, tile, segments, sample)
+
+
+@dataclass(frozen=True)
+class TrainingTile:
+    """One augmented training sample and what it was drawn from (``RandomTileDataset.draw``)."""
+
+    source_index: int
+    tile: Tile
+    segments: Segments  # the kept (and perturbed) segments the sample's grid rasterises, world frame
+    sample: dict[str, Any]
