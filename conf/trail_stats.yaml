@@ -15,11 +15,12 @@ split: train
 compare_split: val           # the split of the compared dataset (the real presets define train and val)
 rebuild: false               # as in prepare: build the source splits again
 # Where the first dataset's tile statistics (trail amount per lane-km, lane length and GT lines per tile,
-# GT inside the trail mask) come from: `grid`, the fixed evaluation tiles of its recordings, or
-# `training`, the first `training_tiles` augmented tiles as training draws them with the `data`
-# settings (random centre and rotation, keep fraction, recording window, trail randomisation), e.g.
+# GT inside the trail mask) and moving-point statistics (lateral offset, heading and yaw noise) come
+# from: `grid`, the fixed evaluation tiles and the points of its recordings, or `training`, the first
+# `training_tiles` augmented tiles as training draws them with the `data` settings (random centre and
+# rotation, keep fraction, recording window, trail randomisation) and the moving segments they draw, e.g.
 #   python -m trailtr_pl.trail_stats experiment=quickstart_window tiles=training dataset@compare=av2 ...
-# The other statistics (per trail, row and moving point) are always the recordings'.
+# The per-trail and per-row statistics (track length, gaps, speed) are always the recordings'.
 tiles: grid
 training_tiles: 2000
 

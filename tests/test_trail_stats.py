@@ -428,7 +428,7 @@ def test_gt_share_inside_the_trail_mask(tmp_path):
 # ---------------------------------------------------------------------------------------------------
 
 
-def _training_tiles(dataset, *, keep_fraction=(1.0, 1.0), window=None):
+def _training_tiles(dataset, *, keep_fraction=(1.0, 1.0), window=None, randomise=None):
     from trailtr_pl.data.dataset import RandomTileDataset, TargetSettings, prepare_trails
     from trailtr_pl.grid import GridSpec
 
@@ -436,7 +436,7 @@ def _training_tiles(dataset, *, keep_fraction=(1.0, 1.0), window=None):
     targets = TargetSettings(min_kept_support_fraction=0.5)
     source = prepare_trails(dataset, targets=targets)
     return RandomTileDataset([source], grid=grid, tiles_per_epoch=50, targets=targets,
-                             keep_fraction=keep_fraction, window=window, seed=3), grid, targets
+                             keep_fraction=keep_fraction, window=window, randomise=randomise, seed=3), grid, targets
 
 
 def test_training_tiles_with_nothing_dropped_measure_like_the_grid_tiles(tmp_path):
@@ -464,8 +464,8 @@ def test_training_tiles_with_nothing_dropped_measure_like_the_grid_tiles(tmp_pat
         records.append(TileRecord(lane_length_in_tile(sample_polylines(lanes, 0.5), tile),
                                   *tile_trail_amount(segments, tile), gt_in_mask=inside))
     expected = tile_statistics(records, min_tile_lane_m=30.0)
-    measured = measure_training_tiles(tiles, [lanes], count=30).values
-    assert set(measured) == set(TILE_STATISTICS)
+    measured = measure_training_tiles(tiles, [dataset.lanes], count=30).values
+    assert set(TILE_STATISTICS) <= set(measured)
     for name in TILE_STATISTICS:
         np.testing.assert_allclose(measured[name], expected[name], err_msg=name)
     assert measured["trail_km_per_lane_km"].max() > 0
@@ -477,7 +477,7 @@ def test_training_tiles_that_keep_a_share_of_the_trails_have_fewer(tmp_path):
     from trailtr_pl.data.randomise import RecordingWindow
 
     dataset = read_dataset(_road_dataset(tmp_path / "road"))
-    lanes = [[lane.points for lane in dataset.lanes]]
+    lanes = [dataset.lanes]
     full = measure_training_tiles(_training_tiles(dataset)[0], lanes, count=40).values
     some = measure_training_tiles(_training_tiles(dataset, keep_fraction=(0.3, 0.3))[0], lanes, count=40).values
     short = measure_training_tiles(_training_tiles(dataset, window=RecordingWindow(probability=1.0, seconds=(2.0, 2.0)))[0],
@@ -528,3 +528,22 @@ def test_bad_tile_source_is_a_config_error(compose_cfg, tiny_town, overrides, me
     cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", *overrides], config_name="trail_stats")
     with pytest.raises(ConfigError, match=message):
         trail_stats(cfg)
+
+
+@pytest.mark.parametrize("lefthand", [False, True])
+def test_training_tile_offsets_follow_the_trail_randomisation(tmp_path, lefthand):
+    """The road's cars drive 0.3 m to the kerb side; shifted 1 m further that way by the randomisation,
+    its training tiles' points sit 1.3 m to the kerb side, in either traffic; the heading and the yaw
+    stay along the lane."""
+    from trailtr_pl.data.randomise import TrailRandomisation
+
+    dataset = read_dataset(_road_dataset(tmp_path / "road", lefthand=lefthand))
+    plain = measure_training_tiles(_training_tiles(dataset)[0], [dataset.lanes], count=40).values
+    moved = measure_training_tiles(_training_tiles(dataset, randomise=TrailRandomisation(lateral_offset_mean_m=1.0))[0],
+                                   [dataset.lanes], count=40).values
+    assert np.median(plain["lateral_offset_lane_m"]) == pytest.approx(0.3, abs=0.02)
+    assert np.median(moved["lateral_offset_lane_m"]) == pytest.approx(1.3, abs=0.02)
+    assert plain["on_lane"].mean() > 0.95 and moved["on_lane"].mean() > 0.95
+    for values in (plain, moved):
+        assert np.abs(values["heading_vs_lane_deg"]).max() < 1.0
+        assert np.abs(values["yaw_vs_motion_deg"]).max() < 1.0

@@ -30,11 +30,13 @@ Signs: the lateral offset is positive towards the kerb (right of the driving dir
 traffic, left in left-hand traffic, from ``meta.json``'s ``lefthand``) and headings are positive
 counter-clockwise, mirrored the same way, so a left-hand town and its right-hand twin measure alike.
 
-With ``tiles=training`` the first dataset's tile statistics (``TILE_STATISTICS``) come instead from the
-first ``training_tiles`` augmented tiles that the ``data`` settings draw (``measure_training_tiles``):
-random centre and rotation, the kept share of the trails, any recording window or trail randomisation,
-and the GT lines that the sample keeps. That is the trail amount a model is trained on, which the
-keep fraction and the recording window cut well below the recordings'.
+With ``tiles=training`` the first dataset's tile and moving-point statistics (``TILE_STATISTICS``,
+``POINT_STATISTICS``) come instead from the first ``training_tiles`` augmented tiles that the ``data``
+settings draw (``measure_training_tiles``): random centre and rotation, the kept share of the trails,
+any recording window or trail randomisation, and the GT lines that the sample keeps. That is what a
+model is trained on: the keep fraction and the recording window cut the trail amount well below the
+recordings', and the trail randomisation moves the trails off their lanes. The per-trail and per-row
+statistics stay the recordings'.
 
 With ``dataset@compare=PRESET`` the second dataset (split ``compare_split``) is measured the same way and
 every statistic is compared: medians (means for shares) side by side, their ratio, the two-sample
@@ -71,7 +73,7 @@ if TYPE_CHECKING:
     from trailtr_pl.data.dataset import RandomTileDataset, TargetSettings
     from trailtr_pl.data.raster import Segments
     from trailtr_pl.data.tiles import Tile
-    from trailtr_pl.format import TrailDataset
+    from trailtr_pl.format import Lane, TrailDataset
     from trailtr_pl.geometry import PolylineSamples
     from trailtr_pl.grid import GridSpec
 
@@ -488,38 +490,79 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
     return out
 
 
-def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[np.ndarray]], *, count: int,
+POINT_STATISTICS = ("lateral_offset_lane_m", "lateral_offset_connector_m", "on_lane", "heading_vs_lane_deg",
+                    "yaw_vs_motion_deg")
+
+
+def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[Lane]], *, count: int,
                            settings: StatsSettings = StatsSettings(), name: str = "training tiles",
-                           progress: bool = False) -> DatasetValues:
-    """The tile statistics (``TILE_STATISTICS``) of the first ``count`` augmented training tiles, as the
-    training loader draws them: random centre, rotation and share of the trails, and any recording window
-    or trail randomisation of ``tiles``; the trails that the sample keeps and moves, and its GT lines after
-    its own support filter (``min_kept_support_fraction``), against its own trail mask.
+                           with_yaw: bool = True, progress: bool = False) -> DatasetValues:
+    """The tile and moving-point statistics (``TILE_STATISTICS``, ``POINT_STATISTICS``) of the first
+    ``count`` augmented training tiles, as the training loader draws them: random centre, rotation and
+    share of the trails, any recording window or trail randomisation of ``tiles``, and the GT lines that
+    the sample keeps after its own support filter (``min_kept_support_fraction``), against its own trail
+    mask.
+
+    The moving points are the midpoints of the tile's drawn segments (moved, if randomised) at
+    >= ``settings.min_speed_mps``, headed along the segment, as the trail grid bins them; they are matched
+    to the map lanes as the recordings' points are, at most ``settings.max_points`` of them.
 
     Args:
         tiles: the training dataset; indices ``0 .. count-1`` are its first epoch(s), seeded as in training.
-        lanes: for each of ``tiles.sources``, every map lane of that dataset (world polylines), supported or
-            not, as the grid tiles measure them.
+        lanes: for each of ``tiles.sources``, every map lane of that dataset, supported or not, as the grid
+            tiles measure them.
+        with_yaw: also the segments' yaw minus their direction (only where the recordings store a yaw).
     """
     from trailtr_pl.data.dataset import mask_support
 
     if len(lanes) != len(tiles.sources):
         raise ValueError(f"measure_training_tiles: {len(lanes)} lane lists for {len(tiles.sources)} datasets")
-    lane_samples = [sample_polylines(list(lines), LANE_STEP_M) for lines in lanes]
+    lane_samples = [sample_polylines([lane.points for lane in source], LANE_STEP_M) for source in lanes]
     iterator = range(count)
     if progress:
         from tqdm import tqdm
 
         iterator = tqdm(iterator, desc=f"{name}", unit="tile", leave=False)
-    records = []
+    records, points = [], []
     for index in iterator:
         drawn = tiles.draw(index)
         gt = drawn.sample["gt_points"].numpy()
         inside = mask_support(gt, drawn.sample["mask"].numpy(), drawn.tile) if len(gt) else np.zeros(0)
         records.append(TileRecord(lane_length_in_tile(lane_samples[drawn.source_index], drawn.tile),
                                   *tile_trail_amount(drawn.segments, drawn.tile), gt_in_mask=inside))
+        seg = drawn.segments
+        step = seg.end - seg.start
+        moving = inside_tile(seg.start, drawn.tile) & (seg.speed >= settings.min_speed_mps) & np.any(step != 0, axis=1)
+        heading = np.arctan2(step[moving, 1], step[moving, 0])
+        points.append((np.full(int(moving.sum()), drawn.source_index), (seg.start[moving] + seg.end[moving]) / 2,
+                       heading, seg.yaw[moving]))
     out = DatasetValues(name, values=tile_statistics(records, min_tile_lane_m=settings.min_tile_lane_m))
-    out.counts.update(training_tiles=count)
+    owner, xy, heading, yaw = (np.concatenate([p[k] for p in points]) if points else np.zeros(0) for k in range(4))
+    picked = _even(len(owner), settings.max_points)
+    owner, xy, heading, yaw = owner[picked], xy.reshape(-1, 2)[picked], heading[picked], yaw[picked]
+    parts: dict[str, list[np.ndarray]] = {key: [] for key in POINT_STATISTICS}
+    for k, source in enumerate(tiles.sources):
+        mine = owner == k
+        if not mine.any():
+            continue
+        mirror = -1.0 if source.lefthand else 1.0
+        if with_yaw:
+            parts["yaw_vs_motion_deg"].append(mirror * np.degrees(wrap_angle(yaw[mine] - heading[mine])))
+        if not lanes[k]:
+            continue
+        kinds = np.array([lane.kind for lane in lanes[k]])
+        match = match_points_to_lanes(xy[mine], heading[mine], [lane.points for lane in lanes[k]],
+                                      max_distance_m=settings.max_offset_m,
+                                      yaw_tolerance_rad=np.radians(settings.yaw_tolerance_deg))
+        matched = match.lane >= 0
+        parts["on_lane"].append(matched.astype(np.float64))
+        for kind in ("lane", "connector"):
+            on_kind = matched & (kinds[np.maximum(match.lane, 0)] == kind)
+            parts[f"lateral_offset_{kind}_m"].append(mirror * match.offset_m[on_kind])
+        parts["heading_vs_lane_deg"].append(mirror * np.degrees(
+            wrap_angle(heading[mine][matched] - match.lane_heading[matched])))
+    out.values.update({key: np.concatenate(arrays) for key, arrays in parts.items() if arrays})
+    out.counts.update(training_tiles=count, training_points=int(len(owner)))
     return out
 
 
@@ -724,10 +767,10 @@ def _with_training_tiles(cfg: Any, recorded: DatasetValues, folders: Sequence[Pa
         raise ConfigError("tiles=training: data.augment is false, so training reads the fixed grid tiles, "
                           "which tiles=grid measures already")
     # The data module prepares the datasets found under each folder in this order.
-    lanes = [[lane.points for lane in (read_dataset(found, derive=False).lanes or [])]
-             for folder in folders for found in find_datasets(folder)]
+    lanes = [list(read_dataset(found, derive=False).lanes or []) for folder in folders for found in find_datasets(folder)]
     began = time.perf_counter()
     drawn = measure_training_tiles(tiles, lanes, count=count, settings=settings, progress=True,
+                                   with_yaw="yaw_vs_motion_deg" in recorded.values,
                                    name=f"{recorded.name} training tiles")
     print(f"[trail_stats] {recorded.name}: {count:,} training tiles drawn as training draws them "
           f"(keep fraction {list(tiles.keep_fraction)} {tiles.keep_scale}, recording window "
