@@ -18,7 +18,8 @@ rebuild: false               # as in prepare: build the source splits again
 # GT inside the trail mask) and moving-point statistics (lateral offset, heading and yaw noise) come
 # from: `grid`, the fixed evaluation tiles and the points of its recordings, or `training`, the first
 # `training_tiles` augmented tiles as training draws them with the `data` settings (random centre and
-# rotation, keep fraction, recording window, trail randomisation) and the moving segments they draw, e.g.
+# rotation, keep fraction, recording window, trail randomisation) and the moving segments they draw
+# (the point statistics only with data.trail_randomisation on: otherwise those are recorded points), e.g.
 #   python -m trailtr_pl.trail_stats experiment=quickstart_window tiles=training dataset@compare=av2 ...
 # The per-trail and per-row statistics (track length, gaps, speed) are always the recordings'.
 tiles: grid

@@ -515,7 +515,10 @@ def test_entry_point_measures_training_tiles(compose_cfg, tiny_town, capsys):
     assert record["tiles"] == "training" and record["training_tiles"] == 25
     assert first["name"].endswith("(training tiles)") and first["counts"]["training_tiles"] == 25
     assert first["summaries"]["lane_km_per_tile"]["n"] == 25
-    assert first["summaries"]["track_points"] == record["datasets"][1]["summaries"]["track_points"]  # recordings'
+    recordings = record["datasets"][1]["summaries"]
+    # per trail and, without trail randomisation, per moving point: the recordings' own values
+    for name in ("track_points", "lateral_offset_lane_m", "heading_vs_lane_deg"):
+        assert first["summaries"][name] == recordings[name]
     assert "25 training tiles drawn as training draws them" in capsys.readouterr().out
 
 
@@ -547,3 +550,11 @@ def test_training_tile_offsets_follow_the_trail_randomisation(tmp_path, lefthand
     for values in (plain, moved):
         assert np.abs(values["heading_vs_lane_deg"]).max() < 1.0
         assert np.abs(values["yaw_vs_motion_deg"]).max() < 1.0
+
+
+def test_entry_point_training_tiles_with_trail_randomisation_measure_moved_points(compose_cfg, tiny_town):
+    cfg = compose_cfg(["dataset=folder", f"dataset.path={tiny_town}", "tiles=training", "training_tiles=25",
+                       "data.trail_randomisation.lateral_offset_mean_m=1.0", *SMALL_TILE], config_name="trail_stats")
+    first = trail_stats(cfg)["datasets"][0]["summaries"]
+    # the tiny towns' cars drive on their lane centres: moved 1 m towards the kerb
+    assert first["lateral_offset_lane_m"]["p50"] == pytest.approx(1.0, abs=0.1)

@@ -35,8 +35,9 @@ With ``tiles=training`` the first dataset's tile and moving-point statistics (``
 settings draw (``measure_training_tiles``): random centre and rotation, the kept share of the trails,
 any recording window or trail randomisation, and the GT lines that the sample keeps. That is what a
 model is trained on: the keep fraction and the recording window cut the trail amount well below the
-recordings', and the trail randomisation moves the trails off their lanes. The per-trail and per-row
-statistics stay the recordings'.
+recordings', and the trail randomisation moves the trails off their lanes. The moving-point statistics
+come from the training tiles only when the trail randomisation is on (otherwise their points are
+recorded ones); the per-trail and per-row statistics stay the recordings'.
 
 With ``dataset@compare=PRESET`` the second dataset (split ``compare_split``) is measured the same way and
 every statistic is compared: medians (means for shares) side by side, their ratio, the two-sample
@@ -776,7 +777,12 @@ def _with_training_tiles(cfg: Any, recorded: DatasetValues, folders: Sequence[Pa
           f"(keep fraction {list(tiles.keep_fraction)} {tiles.keep_scale}, recording window "
           f"{'on' if tiles.window is not None else 'off'}, trail randomisation "
           f"{'on' if tiles.randomise is not None else 'off'}; {time.perf_counter() - began:.1f} s)", flush=True)
-    return DatasetValues(f"{recorded.name} (training tiles)", values={**recorded.values, **drawn.values},
+    # Without trail randomisation a training tile's points are recorded ones; their statistics stay the
+    # recordings', whose headings come from central differences at the rows rather than from segment
+    # chords (on a curve the two differ by half a step's turn, which would pass for yaw noise).
+    keys = TILE_STATISTICS + (POINT_STATISTICS if tiles.randomise is not None else ())
+    return DatasetValues(f"{recorded.name} (training tiles)",
+                         values={**recorded.values, **{k: v for k, v in drawn.values.items() if k in keys}},
                          counts={**recorded.counts, **drawn.counts}, notes=recorded.notes)
 
 
