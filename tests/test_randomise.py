@@ -38,8 +38,8 @@ GRID = GridSpec(tile_width_m=30.0, tile_height_m=15.0, resolution_m=0.5, bins=6,
 SMALL = dict(width_m=30.0, height_m=15.0, resolution_m=0.5)
 # The ranges of conf/experiment/quickstart_dr.yaml.
 DR = TrailRandomisation(lateral_offset_mean_m=-0.3, lateral_offset_std_m=0.7, wander_amplitude_m=(0.0, 0.5),
-                        wander_wavelength_m=(30.0, 150.0), max_lateral_m=2.0, position_jitter_m=(0.0, 0.45),
-                        yaw_noise_deg=(0.0, 7.0))
+                        wander_wavelength_m=(30.0, 150.0), max_lateral_m=2.0, position_jitter_m=(0.0, 0.3),
+                        yaw_noise_deg=(0.0, 3.0))
 LATERAL = replace(DR, position_jitter_m=(0.0, 0.0), yaw_noise_deg=(0.0, 0.0))
 
 
@@ -147,8 +147,8 @@ def test_trail_parameter_distributions():
     assert stats.kstest(params.amplitude_m, stats.uniform(0.0, 0.5).cdf).pvalue > 0.01
     assert stats.kstest(params.wavelength_m, stats.loguniform(30.0, 150.0).cdf).pvalue > 0.01
     assert stats.kstest(params.phase, stats.uniform(0.0, 2 * np.pi).cdf).pvalue > 0.01
-    assert stats.kstest(params.jitter_m, stats.uniform(0.0, 0.45).cdf).pvalue > 0.01
-    assert stats.kstest(np.rad2deg(params.yaw_noise_rad), stats.uniform(0.0, 7.0).cdf).pvalue > 0.01
+    assert stats.kstest(params.jitter_m, stats.uniform(0.0, 0.3).cdf).pvalue > 0.01
+    assert stats.kstest(np.rad2deg(params.yaw_noise_rad), stats.uniform(0.0, 3.0).cdf).pvalue > 0.01
     off = sample_trail_parameters(np.random.default_rng(1), 10, TrailRandomisation())
     assert not np.any(off.offset_m) and not np.any(off.jitter_m) and not np.any(off.yaw_noise_rad)
 

@@ -2,9 +2,14 @@
 # The quickstart with domain randomisation of its training tiles (issue 15, item 2): sparser tiles and
 # per-trail lateral offset, wander, position jitter and yaw noise, with ranges from the trail-statistics
 # report (README, "Simulated training data against the real samples"; sim = sim_organic/train, AV2 and
-# CommonRoad = the shared real samples' val splits; medians, p5-p95 in brackets). One run (seed 0):
-# organic_5 37.9 AP (quickstart 42.0), AV2 18.3 (17.5), CommonRoad 15.5 (15.9): no gain yet (README).
+# CommonRoad = the shared real samples' val splits; medians, p5-p95 in brackets). The jitter and yaw
+# noise were then measured on the randomised tiles themselves (`trail_stats experiment=quickstart_dr
+# tiles=training`, 2026-12-23) and lowered to match AV2 (see below).
 #   python -m trailtr_pl.train experiment=quickstart_dr
+# Training, seed 0, 1,600 steps (README "Domain randomisation"): with the first ranges (jitter 0.45 m,
+# yaw 7 deg) organic_5 37.9 AP (quickstart 42.0), AV2 18.3 (17.5), CommonRoad 15.5 (15.9), 2026-12-19.
+# With these (2026-12-23, another machine): organic_5 43.0 (quickstart 44.8), AV2 24.7 (21.9),
+# CommonRoad 16.0 (20.5); with these and the default keep fraction (0.3-1 uniform): 45.6, 22.4, 19.9.
 defaults:
   - quickstart
 
@@ -33,12 +38,14 @@ data:
     max_lateral_m: 2.0
     # Heading of motion minus lane heading: sim -5.2..+5.7 deg (p5-p95), AV2 -10.5..+10.4, CommonRoad
     # -3.2..+3.0 (sim_organic uses the ground_truth sensor: no position noise). A segment of length L
-    # with endpoint noise s turns by about sqrt(2) s / L; at the sim's median moving speed (7.95 m/s,
-    # 0.5 s sampling: L = 4 m) AV2's extra ~5.3 deg (std, from p95 / 1.645) needs s ~ 0.26 m rms, i.e.
-    # a per-trail std uniform in [0, 0.45] m. Back-of-envelope, not re-measured on the randomised tiles.
-    position_jitter_m: [0.0, 0.45]
-    # Recorded yaw minus heading of motion: sim -2.3..+2.0 deg (p5-p95, std ~1.3), AV2 -9.3..+5.3
-    # (std ~4.4), CommonRoad -0.8..+2.0. The extra sqrt(4.4^2 - 1.3^2) = 4.2 deg rms is a per-trail std
-    # uniform in [0, 7.3] deg; 7 here. (AV2's asymmetry is not modelled.) The trail grid takes
+    # with endpoint noise s turns by about sqrt(2) s / L, which put the first range at [0, 0.45] m.
+    # Measured on 2,000 randomised training tiles (trail_stats tiles=training) that gave -13.4..+13.3
+    # deg, a quarter wider than AV2; [0, 0.3] m gives -11.1..+11.1 (AV2 98 % inside the tiles' p1-p99,
+    # KS 0.10), which is kept. CommonRoad's spread is four times narrower; one range cannot match both.
+    position_jitter_m: [0.0, 0.3]
+    # Recorded yaw minus heading of motion: sim -2.3..+2.0 deg (p5-p95), AV2 -9.3..+5.3, CommonRoad
+    # -0.8..+2.0. The first range, [0, 7] deg from AV2's rms, measured -14.6..+14.8 on the randomised
+    # tiles: the jitter above already turns the headings of motion the yaw is compared with. With the
+    # jitter at 0.3 m, [0, 3] deg measures -10.4..+10.6 (AV2 99 % inside, KS 0.15). The trail grid takes
     # directions from the displacement, so this reaches only segments that hardly move.
-    yaw_noise_deg: [0.0, 7.0]
+    yaw_noise_deg: [0.0, 3.0]
