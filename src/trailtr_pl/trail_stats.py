@@ -389,6 +389,23 @@ class DatasetValues:
     notes: list[str] = field(default_factory=list)
 
 
+def lane_statistics(xy: np.ndarray, heading: np.ndarray, lanes: Sequence[Lane], *, mirror: float,
+                    settings: StatsSettings) -> dict[str, np.ndarray]:
+    """The lane-based moving-point statistics of (P, 2) points heading (P,) rad: whether a direction-matched
+    lane is near (``on_lane``), the signed offset from it by lane kind, and the heading minus its heading;
+    ``mirror`` -1 flips the signs for left-hand traffic."""
+    kinds = np.array([lane.kind for lane in lanes])
+    match = match_points_to_lanes(xy, heading, [lane.points for lane in lanes], max_distance_m=settings.max_offset_m,
+                                  yaw_tolerance_rad=np.radians(settings.yaw_tolerance_deg))
+    matched = match.lane >= 0
+    values = {"on_lane": matched.astype(np.float64)}
+    for kind in ("lane", "connector"):
+        on_kind = matched & (kinds[np.maximum(match.lane, 0)] == kind)
+        values[f"lateral_offset_{kind}_m"] = mirror * match.offset_m[on_kind]
+    values["heading_vs_lane_deg"] = mirror * np.degrees(wrap_angle(heading[matched] - match.lane_heading[matched]))
+    return values
+
+
 def motion_of(trails: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     """(N,) heading (rad) and speed (m/s) of motion from the positions alone (``derive_motion``'s rule)."""
     from trailtr_pl.format import derive_motion
@@ -444,17 +461,8 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
         out.notes.append(f"{dataset.path}: no lanes.geojson (or no lanes in it): lane and tile statistics skipped")
         return out
     polylines = [lane.points for lane in lanes]
-    kinds = np.array([lane.kind for lane in lanes])
     picked = moving[_even(len(moving), settings.max_points)]
-    match = match_points_to_lanes(xy[picked], heading[picked], polylines, max_distance_m=settings.max_offset_m,
-                                  yaw_tolerance_rad=np.radians(settings.yaw_tolerance_deg))
-    matched = match.lane >= 0
-    out.values["on_lane"] = matched.astype(np.float64)
-    for kind in ("lane", "connector"):
-        on_kind = matched & (kinds[np.maximum(match.lane, 0)] == kind)
-        out.values[f"lateral_offset_{kind}_m"] = mirror * match.offset_m[on_kind]
-    out.values["heading_vs_lane_deg"] = mirror * np.degrees(
-        wrap_angle(heading[picked][matched] - match.lane_heading[matched]))
+    out.values.update(lane_statistics(xy[picked], heading[picked], lanes, mirror=mirror, settings=settings))
     out.counts["matched_points"] = int(picked.size)
 
     try:
@@ -549,19 +557,10 @@ def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[La
         mirror = -1.0 if source.lefthand else 1.0
         if with_yaw:
             parts["yaw_vs_motion_deg"].append(mirror * np.degrees(wrap_angle(yaw[mine] - heading[mine])))
-        if not lanes[k]:
-            continue
-        kinds = np.array([lane.kind for lane in lanes[k]])
-        match = match_points_to_lanes(xy[mine], heading[mine], [lane.points for lane in lanes[k]],
-                                      max_distance_m=settings.max_offset_m,
-                                      yaw_tolerance_rad=np.radians(settings.yaw_tolerance_deg))
-        matched = match.lane >= 0
-        parts["on_lane"].append(matched.astype(np.float64))
-        for kind in ("lane", "connector"):
-            on_kind = matched & (kinds[np.maximum(match.lane, 0)] == kind)
-            parts[f"lateral_offset_{kind}_m"].append(mirror * match.offset_m[on_kind])
-        parts["heading_vs_lane_deg"].append(mirror * np.degrees(
-            wrap_angle(heading[mine][matched] - match.lane_heading[matched])))
+        if lanes[k]:
+            for key, values in lane_statistics(xy[mine], heading[mine], lanes[k], mirror=mirror,
+                                               settings=settings).items():
+                parts[key].append(values)
     out.values.update({key: np.concatenate(arrays) for key, arrays in parts.items() if arrays})
     out.counts.update(training_tiles=count, training_points=int(len(owner)))
     return out
