@@ -494,8 +494,7 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
         records.append(TileRecord(lane_length_in_tile(lane_samples, tile), *tile_trail_amount(segments, tile),
                                   gt_in_mask=inside))
     out.values.update(tile_statistics(records, min_tile_lane_m=settings.min_tile_lane_m))
-    lane_m = np.array([r.lane_m for r in records])
-    out.counts.update(tiles=len(tiles), lane_km=float(lane_m.sum() / 1000))
+    out.counts.update(tiles=len(tiles), lane_km=float(out.values["lane_km_per_tile"].sum()))
     return out
 
 
@@ -505,7 +504,7 @@ POINT_STATISTICS = ("lateral_offset_lane_m", "lateral_offset_connector_m", "on_l
 
 def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[Lane]], *, count: int,
                            settings: StatsSettings = StatsSettings(), name: str = "training tiles",
-                           with_yaw: bool = True, progress: bool = False) -> DatasetValues:
+                           points: bool = True, with_yaw: bool = True, progress: bool = False) -> DatasetValues:
     """The tile and moving-point statistics (``TILE_STATISTICS``, ``POINT_STATISTICS``) of the first
     ``count`` augmented training tiles, as the training loader draws them: random centre, rotation and
     share of the trails, any recording window or trail randomisation of ``tiles``, and the GT lines that
@@ -520,6 +519,7 @@ def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[La
         tiles: the training dataset; indices ``0 .. count-1`` are its first epoch(s), seeded as in training.
         lanes: for each of ``tiles.sources``, every map lane of that dataset, supported or not, as the grid
             tiles measure them.
+        points: measure the moving points too (False: the tile statistics only).
         with_yaw: also the segments' yaw minus their direction (only where the recordings store a yaw).
     """
     from trailtr_pl.data.dataset import mask_support
@@ -532,21 +532,27 @@ def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[La
         from tqdm import tqdm
 
         iterator = tqdm(iterator, desc=f"{name}", unit="tile", leave=False)
-    records, points = [], []
+    records, moving_points = [], []
     for index in iterator:
         drawn = tiles.draw(index)
         gt = drawn.sample["gt_points"].numpy()
         inside = mask_support(gt, drawn.sample["mask"].numpy(), drawn.tile) if len(gt) else np.zeros(0)
         records.append(TileRecord(lane_length_in_tile(lane_samples[drawn.source_index], drawn.tile),
                                   *tile_trail_amount(drawn.segments, drawn.tile), gt_in_mask=inside))
+        if not points:
+            continue
         seg = drawn.segments
         step = seg.end - seg.start
         moving = inside_tile(seg.start, drawn.tile) & (seg.speed >= settings.min_speed_mps) & np.any(step != 0, axis=1)
         heading = np.arctan2(step[moving, 1], step[moving, 0])
-        points.append((np.full(int(moving.sum()), drawn.source_index), (seg.start[moving] + seg.end[moving]) / 2,
-                       heading, seg.yaw[moving]))
+        moving_points.append((np.full(int(moving.sum()), drawn.source_index),
+                              (seg.start[moving] + seg.end[moving]) / 2, heading, seg.yaw[moving]))
     out = DatasetValues(name, values=tile_statistics(records, min_tile_lane_m=settings.min_tile_lane_m))
-    owner, xy, heading, yaw = (np.concatenate([p[k] for p in points]) if points else np.zeros(0) for k in range(4))
+    out.counts.update(training_tiles=count)
+    if not points:
+        return out
+    owner, xy, heading, yaw = (np.concatenate([p[k] for p in moving_points]) if moving_points else np.zeros(0)
+                               for k in range(4))
     picked = _even(len(owner), settings.max_points)
     owner, xy, heading, yaw = owner[picked], xy.reshape(-1, 2)[picked], heading[picked], yaw[picked]
     parts: dict[str, list[np.ndarray]] = {key: [] for key in POINT_STATISTICS}
@@ -562,7 +568,7 @@ def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[La
                                                settings=settings).items():
                 parts[key].append(values)
     out.values.update({key: np.concatenate(arrays) for key, arrays in parts.items() if arrays})
-    out.counts.update(training_tiles=count, training_points=int(len(owner)))
+    out.counts.update(training_points=int(len(owner)))
     return out
 
 
@@ -769,19 +775,18 @@ def _with_training_tiles(cfg: Any, recorded: DatasetValues, folders: Sequence[Pa
     # The data module prepares the datasets found under each folder in this order.
     lanes = [list(read_dataset(found, derive=False).lanes or []) for folder in folders for found in find_datasets(folder)]
     began = time.perf_counter()
+    # Without trail randomisation a training tile's points are recorded ones; their statistics stay the
+    # recordings', whose headings come from central differences at the rows rather than from segment
+    # chords (on a curve the two differ by half a step's turn, which would pass for yaw noise).
     drawn = measure_training_tiles(tiles, lanes, count=count, settings=settings, progress=True,
+                                   points=tiles.randomise is not None,
                                    with_yaw="yaw_vs_motion_deg" in recorded.values,
                                    name=f"{recorded.name} training tiles")
     print(f"[trail_stats] {recorded.name}: {count:,} training tiles drawn as training draws them "
           f"(keep fraction {list(tiles.keep_fraction)} {tiles.keep_scale}, recording window "
           f"{'on' if tiles.window is not None else 'off'}, trail randomisation "
           f"{'on' if tiles.randomise is not None else 'off'}; {time.perf_counter() - began:.1f} s)", flush=True)
-    # Without trail randomisation a training tile's points are recorded ones; their statistics stay the
-    # recordings', whose headings come from central differences at the rows rather than from segment
-    # chords (on a curve the two differ by half a step's turn, which would pass for yaw noise).
-    keys = TILE_STATISTICS + (POINT_STATISTICS if tiles.randomise is not None else ())
-    return DatasetValues(f"{recorded.name} (training tiles)",
-                         values={**recorded.values, **{k: v for k, v in drawn.values.items() if k in keys}},
+    return DatasetValues(f"{recorded.name} (training tiles)", values={**recorded.values, **drawn.values},
                          counts={**recorded.counts, **drawn.counts}, notes=recorded.notes)
 
 
