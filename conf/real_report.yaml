@@ -45,6 +45,15 @@ metric:                    # evaluate_map's settings (conf/evaluate_map.yaml)
   unmapped_m: 5.0           # map length beyond every GT lane by this much is reported apart
   supported_only: true
   min_support_fraction: 0.5
+# Paired bootstrap of checkpoint minus baseline (metrics/bootstrap.py): how much of a difference on these
+# small samples is the data's luck. Each draw redraws the tiles (for AP) and square blocks of every
+# recording's map (for map F1) with replacement and scores both models on it. draws: 0 switches it off.
+bootstrap:
+  draws: 2000
+  level: 0.95              # the percentile interval's coverage
+  block_m: 50.0            # side of the map blocks: lanes a block apart share little, and AV2 keeps ~50 of them
+  seed: 0
+  ap_margin: 10.0          # AP points: also the share of draws ahead by more (the sim-to-real issue's target); null: off
 hydra:
   help:
     app_name: python -m trailtr_pl.real_report

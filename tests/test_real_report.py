@@ -20,6 +20,7 @@ from trailtr_pl.errors import ConfigError
 from trailtr_pl.real_report import (
     CEILING_REACH,
     CEILING_RIDGE,
+    bootstrap_lines,
     coverage_table,
     pool_map_scores,
     real_report,
@@ -108,6 +109,18 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
     assert unmapped_lines(record["rows"], 5.0)[0].startswith("- roads: map beyond the GT map (over 5 m")
     assert "\n".join(unmapped_lines(record["rows"], 5.0)) in markdown
 
+    # The paired bootstrap, per dataset: on the data as it is, its differences are the rows'.
+    boot = record["bootstrap"]
+    assert [r["dataset"] for r in boot["rows"]] == ["roads", "b"] and boot["draws"] == 2000
+    for row in boot["rows"]:
+        learned_row, rule_row = rows[(row["dataset"], "checkpoint")], rows[(row["dataset"], "rule-based")]
+        assert row["ap"]["difference"] == pytest.approx(learned_row["AP"] - rule_row["AP"], abs=1e-9)
+        assert row["ap"]["units"] == learned_row["tiles"] and row["ap"]["low"] <= row["ap"]["high"]
+        assert row["map_f1"]["difference"] == pytest.approx(learned_row["map_f1"] - rule_row["map_f1"], abs=1e-9)
+        assert row["map_f1"]["units"] >= 1 and row["ap"]["margin"] == pytest.approx(0.1)
+    assert boot["rows"][0]["map_recordings"] == ["short", "road"]
+    assert "\n".join(bootstrap_lines(boot)) in markdown and "paired redraws" in markdown
+
     # The ceilings: scored on the same tiles and GT lines; the trails cover these simulated roads end to end,
     # so cutting the GT lines to them costs little, and the report reads the models against the on-ridge one.
     for dataset in ("roads", "b"):
@@ -157,6 +170,9 @@ def test_a_missing_dataset_is_a_clear_error_before_any_work(compose_cfg, tiny_to
         real_report(cfg)
     cfg = compose_cfg(["baseline_enabled=false", f"datasets=[{tiny_town}]", *QUIET], config_name="real_report")
     with pytest.raises(ConfigError, match="nothing to evaluate"):
+        real_report(cfg)
+    cfg = compose_cfg([f"datasets=[{tiny_town}]", "bootstrap.level=1.0", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match=r"bootstrap.level=1.0: .*below 1"):
         real_report(cfg)
     cfg = compose_cfg([f"datasets=[{tiny_town}]", "metric.unmapped_m=0.5", *QUIET], config_name="real_report")
     with pytest.raises(ConfigError, match=r"metric.unmapped_m=0.5: below metric.tol_m=1.0"):

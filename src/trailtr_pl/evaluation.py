@@ -21,6 +21,7 @@ from torch import nn
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.grid import GridSpec
 from trailtr_pl.metrics import CenterlineAP
+from trailtr_pl.metrics.bootstrap import TileDecisions
 from trailtr_pl.model.postprocess import predictions_in_metres
 
 
@@ -81,6 +82,8 @@ class TileScores:
     # With ``coverage``: per GT line, the share of it inside the trail mask and the Chamfer distance to
     # the nearest prediction (``metrics.coverage``), both (G,) over every tile.
     gt_coverage: tuple[np.ndarray, np.ndarray] | None = None
+    # The plain AP's decisions with their tiles, for a paired bootstrap (``metrics.bootstrap``).
+    decisions: TileDecisions | None = None
 
 
 def score_tiles(predict: Predictor, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
@@ -137,7 +140,8 @@ def score_tiles(predict: Predictor, loader: Iterable[dict[str, Any]], grid: Grid
         by[name]["tiles"], by[name]["tiles_with_gt"] = counts[name]
     # np.concatenate needs one array at least: a run without tiles has no GT lines.
     gt_coverage = (np.concatenate([np.zeros(0), *shares]), np.concatenate([np.zeros(0), *nearest])) if coverage else None
-    return TileScores(metrics=results, by_dataset=by, ranked=ranked, gt_coverage=gt_coverage)
+    return TileScores(metrics=results, by_dataset=by, ranked=ranked, gt_coverage=gt_coverage,
+                      decisions=metric.tile_decisions())
 
 
 def split_loader(cfg: Any, grid: GridSpec, split: str, prepare_fn: Callable[[], dict[str, list[Path]]], *,

@@ -15,6 +15,9 @@ dataset folder) and every model it measures what the other entry points measure,
   ``metric`` settings). The dataset's map scores pool its recordings as one map: precision weighted by
   predicted length, recall by driven GT length, topology by link counts (``pool_map_scores``).
 
+- with ``bootstrap.draws`` > 0 and both models, a paired bootstrap of checkpoint minus baseline
+  (``metrics.bootstrap``): the tiles redrawn for AP, square blocks of every recording's map for map F1,
+  both models scored on each draw; an interval for each difference and how often the checkpoint is ahead.
 - with ``ceilings``, two reference rows (``metrics.ceiling``): the GT lines cut to the trail mask, and also
   snapped onto the trail ridge as the checkpoint snaps, each at score 1; what a model that draws exactly
   what the trails show would score on the same tiles.
@@ -217,6 +220,26 @@ def differences(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return lines
 
 
+def bootstrap_lines(bootstrap: Mapping[str, Any] | None) -> list[str]:
+    """Per dataset: the paired bootstrap's intervals of checkpoint minus baseline (``real_report``'s record)."""
+    if not bootstrap:
+        return []
+    lines = []
+    for row in bootstrap["rows"]:
+        ap = row["ap"]
+        margin = (f" and by more than {100 * ap['margin']:g} points in {100 * ap['share_above_margin']:.0f} %"
+                  if ap.get("share_above_margin") is not None else "")
+        text = (f"- {row['dataset']}: checkpoint minus rule-based, {ap['draws']:,} paired redraws, "
+                f"{100 * ap['level']:g} % interval: AP {100 * ap['difference']:+.1f} points "
+                f"({100 * ap['low']:+.1f} to {100 * ap['high']:+.1f}) over its {ap['units']} tiles, ahead in "
+                f"{100 * ap['share_ahead']:.0f} % of the draws{margin}")
+        if (f1 := row.get("map_f1")) is not None:
+            text += (f"; map F1 {f1['difference']:+.3f} ({f1['low']:+.3f} to {f1['high']:+.3f}) over "
+                     f"{f1['units']} blocks of {bootstrap['block_m']:g} m, ahead in {100 * f1['share_ahead']:.0f} %")
+        lines.append(text)
+    return lines
+
+
 def unmapped_lines(rows: Sequence[Mapping[str, Any]], unmapped_m: float) -> list[str]:
     """Per dataset: each model's map length beyond the GT map and its precision without that length."""
     lines = []
@@ -235,6 +258,8 @@ def report_markdown(record: Mapping[str, Any]) -> str:
     parts = [f"# Real-data report ({record['split']} split)", "", summary_table(record["rows"])]
     if diff := differences(record["rows"]):
         parts += ["", *diff]
+    if intervals := bootstrap_lines(record.get("bootstrap")):
+        parts += ["", *intervals]
     if unmapped := unmapped_lines(record["rows"], float(record["metric"]["unmapped_m"])):
         parts += ["", *unmapped]
     if coverage := coverage_table(record["rows"]):
@@ -313,6 +338,13 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
         raise ConfigError(f"metric.unmapped_m={cfg.metric.unmapped_m}: below metric.tol_m={cfg.metric.tol_m}; a "
                           f"matched line would count as beyond the GT map")
     boolean(cfg, "metric.supported_only")
+    integer(cfg, "bootstrap.draws", minimum=0)
+    integer(cfg, "bootstrap.seed", minimum=0)
+    level = number(cfg, "bootstrap.level", minimum=0.0, strict=True)
+    if level >= 1:
+        raise ConfigError(f"bootstrap.level={level}: the interval's level must lie below 1 (e.g. 0.95)")
+    number(cfg, "bootstrap.block_m", minimum=0.0, strict=True)
+    number(cfg, "bootstrap.ap_margin", allow_none=True)
     return split, datasets
 
 
@@ -362,6 +394,22 @@ def ceiling_settings(cfg: Any, models: Sequence[ReportModel]) -> tuple[Any, Any]
                                        fill_gaps=bool(net.ridge_fill_gaps))
 
 
+def paired_bootstrap(dataset: str, decisions: Mapping[str, Any], samples: Mapping[str, Mapping[str, Any]], *,
+                     draws: int, seed: int, level: float, block_m: float, ap_margin: float | None) -> dict[str, Any]:
+    """One dataset's bootstrap row: checkpoint minus baseline in AP over its tiles (``decisions``: label ->
+    ``TileDecisions``) and in map F1 over the blocks of the recordings both models have map samples for
+    (``samples``: label -> recording -> ``MapSamples``; None when there is none). ``ap_margin`` in points."""
+    from trailtr_pl.metrics.bootstrap import paired_ap_bootstrap, paired_map_f1_bootstrap
+
+    ap = paired_ap_bootstrap(decisions[CHECKPOINT], decisions[BASELINE], draws=draws, seed=seed, level=level,
+                             margin=None if ap_margin is None else ap_margin / 100)
+    names = [name for name in samples.get(CHECKPOINT, {}) if name in samples.get(BASELINE, {})]
+    f1 = (paired_map_f1_bootstrap([samples[CHECKPOINT][n] for n in names], [samples[BASELINE][n] for n in names],
+                                  block_m=block_m, draws=draws, seed=seed, level=level) if names else None)
+    return {"dataset": dataset, "ap": ap.to_dict(), "map_f1": None if f1 is None else f1.to_dict(),
+            "map_recordings": names}
+
+
 def real_report(cfg: Any) -> dict[str, Any]:
     """Entry point: every dataset of ``datasets`` prepared first (a missing one fails before any work),
     then tile AP and per-recording maps of every model, printed and written as the report."""
@@ -381,7 +429,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
     )
     from trailtr_pl.format import META_FILE, read_meta
     from trailtr_pl.mapping.build import MapModel, build_maps, output_plan, settings_on_grid
-    from trailtr_pl.mapping.map_score import metric_settings, score_map
+    from trailtr_pl.mapping.map_score import map_samples, metric_settings, score_map
     from trailtr_pl.mapping.store import safe_component
     from trailtr_pl.metrics.coverage import coverage_recall
 
@@ -410,9 +458,11 @@ def real_report(cfg: Any) -> dict[str, Any]:
                           else "cpu")
     metric = metric_settings(cfg.metric)
     ceiling_grid, ridge = ceiling_settings(cfg, models)
-    rows, recording_rows, map_errors = [], [], []
+    rows, recording_rows, map_errors, bootstrap_rows = [], [], [], []
+    draws = int(cfg.bootstrap.draws)
     for entry in entries:
         dataset_folders = folders[entry.name]
+        decisions, samples = {}, {}
         recordings = {read_meta(Path(f) / META_FILE).name: Path(f) for f in dataset_folders}
         for model in models:
             where = f"{entry.name}/{split}, {model.label}"
@@ -442,6 +492,12 @@ def real_report(cfg: Any) -> dict[str, Any]:
                 except DatasetConfigError as error:  # a recording without (driven) GT lanes has no map score
                     map_errors.append(f"{entry.name}/{name} ({model.label}): {error}")
                     print(f"[real_report] warning: no map score for {entry.name}/{name}: {error}")
+            decisions[model.label] = tiles.decisions
+            if draws:
+                samples[model.label] = {
+                    name: map_samples(out, folder, settings=metric, supported_only=bool(cfg.metric.supported_only),
+                                      min_support_fraction=float(cfg.metric.min_support_fraction))
+                    for (name, folder), (_, out, _) in zip(recordings.items(), plan, strict=True) if name in map_scores}
             pooled = pool_map_scores(list(map_scores.values())) if map_scores else None
             rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings),
                                   coverage=coverage_recall(*tiles.gt_coverage)))
@@ -452,6 +508,13 @@ def real_report(cfg: Any) -> dict[str, Any]:
             line = rows[-1]
             print(f"[real_report] {where}: AP {100 * line['AP']:.1f}, map F1 {_f1(line['map_f1'])}, "
                   f"topology F1 {_f1(line['map_topo_f1'])}")
+        if draws and CHECKPOINT in decisions and BASELINE in decisions:
+            margin = cfg.bootstrap.get("ap_margin")
+            bootstrap_rows.append(paired_bootstrap(
+                entry.name, decisions, samples, draws=draws, seed=int(cfg.bootstrap.seed),
+                level=float(cfg.bootstrap.level), block_m=float(cfg.bootstrap.block_m),
+                ap_margin=None if margin is None else float(margin)))
+            print(bootstrap_lines({"block_m": float(cfg.bootstrap.block_m), "rows": bootstrap_rows[-1:]})[0])
         if cfg.ceilings:
             loader = split_loader(cfg, ceiling_grid, split, lambda fs=dataset_folders: {split: list(fs)},
                                   name=entry.name)
@@ -472,6 +535,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
               "map": {key: cfg.map[key] for key in cfg.map}, "metric": {key: cfg.metric[key] for key in cfg.metric},
               "ceiling": ({"grid_sigma": ceiling_grid.sigma, "ridge": asdict(ridge)} if cfg.ceilings else None),
               "rows": rows, "recordings": recording_rows, "map_errors": map_errors,
+              "bootstrap": ({"draws": draws, "level": float(cfg.bootstrap.level), "block_m": float(cfg.bootstrap.block_m),
+                             "seed": int(cfg.bootstrap.seed), "rows": bootstrap_rows} if bootstrap_rows else None),
               "wall_seconds": round(time.perf_counter() - began, 1)}
     text = report_markdown(record)
     print(text)

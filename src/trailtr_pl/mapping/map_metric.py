@@ -56,6 +56,7 @@ class SampleMatch:
     """Samples of one map against the other; arrays have one entry per sample."""
 
     owner: np.ndarray  # (T,) lane index in the sampled map
+    xy: np.ndarray  # (T, 2) sample position
     arc: np.ndarray  # (T,) arc length of the sample along its lane
     weight: np.ndarray  # (T,) length the sample stands for
     matched_lane: np.ndarray  # (T,) index of the matched lane in the other map, -1 if unmatched
@@ -90,7 +91,7 @@ def match_samples(lanes: Sequence[Lane], reference: Sequence[Lane], *,
         rows = np.arange(len(samples.xy))
         hit = ok[rows, best]
         matched[hit] = ref.owner[safe[rows, best]][hit]
-    return SampleMatch(samples.owner, arc, samples.weight, matched, unmapped)
+    return SampleMatch(samples.owner, samples.xy, arc, samples.weight, matched, unmapped)
 
 
 def _preserved_links(lanes: Sequence[Lane], reference: Sequence[Lane], match: SampleMatch,

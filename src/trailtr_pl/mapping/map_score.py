@@ -13,7 +13,8 @@ from typing import Any
 from trailtr_pl.data.support import filter_supported_lanes
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.format import LANES_FILE, TRAILS_FILE, read_dataset, read_lanes
-from trailtr_pl.mapping.map_metric import MapMetricSettings, f1_score, map_metrics
+from trailtr_pl.mapping.map_metric import MapMetricSettings, f1_score, map_metrics, match_samples
+from trailtr_pl.metrics.bootstrap import MapSamples
 
 
 def _lanes_path(path: str | Path) -> Path:
@@ -55,6 +56,20 @@ def score_map(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings,
         scores["f1"] = f1_score(scores["precision"], scores["recall"])
         scores["topo_f1"] = f1_score(scores["topo_precision"], scores["topo_recall"])
     return scores
+
+
+def map_samples(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings, supported_only: bool = True,
+                min_support_fraction: float = 0.5) -> MapSamples:
+    """The length samples behind ``score_map``'s precision and recall, for a bootstrap: the predicted
+    samples matched against every GT lane, the GT samples (with ``supported_only``, of the driven lanes
+    only) matched against the predicted lanes."""
+    pred_lanes, gt_lanes = read_lanes(_lanes_path(pred)), read_lanes(_lanes_path(gt))
+    recall_lanes = (supported_subset(gt, gt_lanes, min_support_fraction=min_support_fraction) if supported_only
+                    else gt_lanes)
+    pred_match = match_samples(pred_lanes, gt_lanes, settings=settings)
+    gt_match = match_samples(recall_lanes, pred_lanes, settings=settings)
+    return MapSamples(pred_xy=pred_match.xy, pred_weight=pred_match.weight, pred_matched=pred_match.matched_lane >= 0,
+                      gt_xy=gt_match.xy, gt_weight=gt_match.weight, gt_matched=gt_match.matched_lane >= 0)
 
 
 def metric_settings(cfg: Any) -> MapMetricSettings:

@@ -11,6 +11,7 @@ from torch import Tensor
 from torchmetrics import Metric
 from torchmetrics.utilities import dim_zero_cat
 
+from trailtr_pl.metrics.bootstrap import TileDecisions
 from trailtr_pl.metrics.functional import (
     all_pairs,
     average_precision,
@@ -60,6 +61,8 @@ class CenterlineAP(Metric):
     ``num_gt_masked``, ``num_pred_masked``; with ``oracle`` also ``AP_oracle`` and ``AP_oracle@{t}``.
 
     Per-tile TP/FP decisions are made in ``update``, so states are flat lists (``cat``) and counts (``sum``).
+    The predictions and GT lines of each tile are counted too, so ``tile_decisions()`` can hand the
+    decisions with their tiles to a bootstrap (``metrics.bootstrap``).
     """
 
     higher_is_better = True
@@ -95,6 +98,8 @@ class CenterlineAP(Metric):
         self.add_state("scores", default=[], dist_reduce_fx="cat")
         self.add_state("tp", default=[], dist_reduce_fx="cat")
         self.add_state("num_gt", default=torch.tensor(0, dtype=torch.long), dist_reduce_fx="sum")
+        self.add_state("tile_pred_counts", default=[], dist_reduce_fx="cat")
+        self.add_state("tile_gt_counts", default=[], dist_reduce_fx="cat")
         if directed:
             self.add_state("tp_directed", default=[], dist_reduce_fx="cat")
         if oracle:
@@ -163,6 +168,8 @@ class CenterlineAP(Metric):
         self.scores.append(scores)
         self.tp.append(greedy_match_pairs(num_pred, pred_index, gt_index, distance, scores, thresholds).float())
         self.num_gt += len(gt_lines)
+        self.tile_pred_counts.append(pred_counts)
+        self.tile_gt_counts.append(gt_counts)
         if self.directed:
             self.tp_directed.append(greedy_match_pairs(num_pred, pred_index[aligned], gt_index[aligned],
                                                        distance[aligned], scores, thresholds).float())
@@ -206,6 +213,17 @@ class CenterlineAP(Metric):
         result = {prefix: per_threshold.mean()}
         result.update({f"{prefix}@{float(t)}": ap for t, ap in zip(self.thresholds, per_threshold, strict=True)})
         return result
+
+    def tile_decisions(self, *, directed: bool = False) -> TileDecisions:
+        """The plain (or, with ``directed``, the directed) TP decisions of every prediction so far, with the
+        prediction and GT counts of each tile, tiles in update order (under DDP: rank order)."""
+        if directed and not self.directed:
+            raise ValueError("tile_decisions(directed=True) needs a metric built with directed=True")
+        tp = self.tp_directed if directed else self.tp
+        return TileDecisions(scores=_cat_or_empty(self.scores, (0,)),
+                             true_positive=_cat_or_empty(tp, (0, len(self.thresholds))).bool(),
+                             pred_counts=_cat_or_empty(self.tile_pred_counts, (0,)).long(),
+                             gt_counts=_cat_or_empty(self.tile_gt_counts, (0,)).long())
 
     def compute(self) -> dict[str, Tensor]:
         """Dict of AP figures and counts (keys in the class docstring)."""
