@@ -51,3 +51,30 @@ def test_sources_without_raw_files_keep_their_key(tmp_path):
     assert raw_roots(spec) == []
     assert split_cache_key(spec, []) == split_cache_key(spec)
     assert raw_roots({"a": {"map_root": str(tmp_path)}}) == [tmp_path]
+
+
+def test_simulated_sources_key_on_the_simulator_version(monkeypatch, tmp_path):
+    """SUMO releases drive the same town and seed differently (1.28.0 and 1.29.0 give sim_organic's validation
+    town 1,421 and 1,433 trails), so a cache built by another SUMO must not be reused; real data keeps its key."""
+    import importlib.metadata
+
+    from trailtr_pl.dataset_cache import simulator_versions, split_cache_dir
+
+    town = {"_target_": "trailtr_pl.sim.source.SimTownSource", "seed": 0}
+    windows = {"_target_": "trailtr_pl.sources.windows.RecordingWindowsSource", "source": town, "seconds": 15.0}
+    real = {"_target_": "trailtr_pl.sources.av2.Av2Source", "root": str(tmp_path / "absent")}
+    installed = simulator_versions(town)
+    assert set(installed) == {"eclipse-sumo", "sumo-data"} and simulator_versions(windows) == installed
+    assert simulator_versions(real) == {} and simulator_versions({"path": str(tmp_path)}) == {}
+    before = {name: split_cache_dir(tmp_path, name, "val", spec)
+              for name, spec in (("town", town), ("windows", windows), ("real", real))}
+    assert before["town"].name != f"town-val-{split_cache_key(town)}"  # the version is part of the key
+
+    real_version = importlib.metadata.version
+    monkeypatch.setattr(importlib.metadata, "version",
+                        lambda package: "1.29.0" if package in ("eclipse-sumo", "sumo-data") else real_version(package))
+    assert simulator_versions(town) == {"eclipse-sumo": "1.29.0", "sumo-data": "1.29.0"}
+    after = {name: split_cache_dir(tmp_path, name, "val", spec)
+             for name, spec in (("town", town), ("windows", windows), ("real", real))}
+    assert after["town"] != before["town"] and after["windows"] != before["windows"]
+    assert after["real"] == before["real"]

@@ -9,8 +9,11 @@ Each split of a preset is either a *source* (a ``_target_`` whose object has ``b
 ``<cache_dir>/<name>-<split>-<hash>``, where the hash covers the split's fully resolved config (sensor
 preset, seeds and all) and, for converters of real data, the raw files they read: the relative path,
 size and modification time of every file under each ``root`` (or ``*_root``) folder of the spec (no
-hashing of contents). Changing any setting, or adding, deleting or rewriting a raw file, builds a new
-dataset; a second run with the same of both reuses the first. ``rebuild=true`` rebuilds regardless.
+hashing of contents). For simulated sources (a ``trailtr_pl.sim`` target anywhere in the spec) it also
+covers the installed simulator's package versions: SUMO releases drive the same town and seed
+differently, so a cache built by another SUMO is never taken for this one's. Changing any setting,
+the simulator, or adding, deleting or rewriting a raw file, builds a new dataset; a second run with
+the same of all reuses the first. ``rebuild=true`` rebuilds regardless.
 A build goes to a temporary folder that is renamed into place only when complete: an interrupted build
 never leaves a folder that a later run would take as done.
 """
@@ -69,21 +72,56 @@ def raw_manifest(roots: Iterable[Path]) -> list[tuple[str, str, int, int]]:
     return sorted(rows)
 
 
-def split_cache_key(split_spec: Mapping[str, Any], manifest: list[tuple[str, str, int, int]] | None = None) -> str:
-    """Short, stable hash of a resolved split config (plain dicts/lists/scalars) and its raw-file manifest.
+SIMULATOR_PACKAGES = ("eclipse-sumo", "sumo-data")
 
-    An empty manifest (simulated sources, which read no raw files) leaves the key as the config's alone.
+
+def _targets(spec: Any) -> list[str]:
+    """Every ``_target_`` string anywhere in a resolved spec."""
+    if isinstance(spec, Mapping):
+        found = [str(spec["_target_"])] if "_target_" in spec else []
+        return found + [t for key, value in spec.items() if key != "_target_" for t in _targets(value)]
+    if isinstance(spec, list | tuple):
+        return [t for value in spec for t in _targets(value)]
+    return []
+
+
+def simulator_versions(spec: Any) -> dict[str, str]:
+    """Package -> installed version of the simulator a spec runs ({} for a spec without a ``trailtr_pl.sim``
+    target: converters of real data and folders do not depend on it)."""
+    import importlib.metadata
+
+    if not any(target.startswith("trailtr_pl.sim.") for target in _targets(spec)):
+        return {}
+    versions = {}
+    for package in SIMULATOR_PACKAGES:
+        try:
+            versions[package] = importlib.metadata.version(package)
+        except importlib.metadata.PackageNotFoundError:
+            versions[package] = "not installed"
+    return versions
+
+
+def split_cache_key(split_spec: Mapping[str, Any], manifest: list[tuple[str, str, int, int]] | None = None,
+                    simulator: Mapping[str, str] | None = None) -> str:
+    """Short, stable hash of a resolved split config (plain dicts/lists/scalars), its raw-file manifest and
+    the simulator's package versions (``simulator_versions``).
+
+    An empty manifest (simulated sources, which read no raw files) and no simulator (real data) leave
+    them out of the key.
     """
     content: dict[str, Any] = {"cache_version": CACHE_VERSION, "spec": split_spec}
     if manifest:
         content["raw_files"] = manifest
+    if simulator:
+        content["simulator"] = dict(simulator)
     blob = json.dumps(content, sort_keys=True, default=str)
     return hashlib.sha1(blob.encode()).hexdigest()[:10]
 
 
 def split_cache_dir(cache_dir: str | Path, name: str, split: str, split_spec: Mapping[str, Any]) -> Path:
     manifest = raw_manifest(raw_roots(split_spec))
-    return Path(cache_dir) / f"{name}-{split}-{split_cache_key(split_spec, manifest)}"
+    key = split_cache_key(split_spec, manifest, simulator_versions(split_spec))
+    return Path(cache_dir) / f"{name}-{split}-{key}"
 
 
 def _build_split(spec: Mapping[str, Any], target: Path, log: Callable[[str], None], *, replace: bool = False) -> None:
@@ -94,6 +132,7 @@ def _build_split(spec: Mapping[str, Any], target: Path, log: Callable[[str], Non
         source = instantiate(dict(spec), _convert_="all")
         skipped = source.build(tmp) or []  # converters return the recordings they skipped
         (tmp / "prepare.json").write_text(json.dumps({"spec": spec, "cache_version": CACHE_VERSION,
+                                                       "simulator": simulator_versions(spec),
                                                        "build_seconds": round(time.perf_counter() - start, 2),
                                                        "skipped": list(skipped)},
                                                       indent=2, sort_keys=True, default=str))
