@@ -60,6 +60,8 @@ def test_simulated_sources_key_on_the_simulator_version(monkeypatch, tmp_path):
 
     from trailtr_pl.dataset_cache import simulator_versions, split_cache_dir
 
+    monkeypatch.delenv("SUMO_HOME", raising=False)
+
     town = {"_target_": "trailtr_pl.sim.source.SimTownSource", "seed": 0}
     windows = {"_target_": "trailtr_pl.sources.windows.RecordingWindowsSource", "source": town, "seconds": 15.0}
     real = {"_target_": "trailtr_pl.sources.av2.Av2Source", "root": str(tmp_path / "absent")}
@@ -78,3 +80,7 @@ def test_simulated_sources_key_on_the_simulator_version(monkeypatch, tmp_path):
              for name, spec in (("town", town), ("windows", windows), ("real", real))}
     assert after["town"] != before["town"] and after["windows"] != before["windows"]
     assert after["real"] == before["real"]
+    (tmp_path / "sumo" / "bin").mkdir(parents=True)  # a SUMO of its own, which the simulation would run
+    monkeypatch.setenv("SUMO_HOME", str(tmp_path / "sumo"))
+    assert simulator_versions(town)["SUMO_HOME"] == str((tmp_path / "sumo").resolve())
+    assert split_cache_dir(tmp_path, "town", "val", town) != after["town"]

@@ -87,8 +87,10 @@ def _targets(spec: Any) -> list[str]:
 
 def simulator_versions(spec: Any) -> dict[str, str]:
     """Package -> installed version of the simulator a spec runs ({} for a spec without a ``trailtr_pl.sim``
-    target: converters of real data and folders do not depend on it)."""
+    target: converters of real data and folders do not depend on it). A ``SUMO_HOME`` that
+    ``sim.sumo_run`` would run instead of the wheel's SUMO is recorded too, by its path."""
     import importlib.metadata
+    import os
 
     if not any(target.startswith("trailtr_pl.sim.") for target in _targets(spec)):
         return {}
@@ -98,6 +100,9 @@ def simulator_versions(spec: Any) -> dict[str, str]:
             versions[package] = importlib.metadata.version(package)
         except importlib.metadata.PackageNotFoundError:
             versions[package] = "not installed"
+    home = os.environ.get("SUMO_HOME")
+    if home and Path(home, "bin").is_dir():  # sim.sumo_run.sumo_home's rule
+        versions["SUMO_HOME"] = str(Path(home).resolve())
     return versions
 
 
