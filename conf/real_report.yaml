@@ -12,6 +12,9 @@ defaults:
 
 task_name: real_report
 ckpt: null
+# A second checkpoint (same grid), scored beside ckpt and compared with it on the same tiles and maps,
+# bootstrap included: e.g. two recipes, or two seeds. null: none.
+reference_ckpt: null
 # Inference-time post-processing of the checkpoint, overriding what it was trained with (as in evaluate):
 # nms_distance_m, support_scale, ridge_search_m, ridge_rescore, ridge_nearest_ratio, ridge_fill_gaps, spacing_penalty, tile_score_power (null switches one off), e.g. +inference.ridge_search_m=1.0
 inference: {}

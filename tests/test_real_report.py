@@ -133,6 +133,33 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
     assert (out / "maps" / "roads" / "checkpoint" / "short" / "lanes.geojson").is_file()
 
 
+def test_a_reference_checkpoint_is_scored_and_compared_on_the_same_tiles(compose_cfg, checkpoint, tmp_path):  # noqa: F811
+    """The same checkpoint as its own reference: identical rows, and a paired bootstrap of exactly zero."""
+    single = _dataset(tmp_path / "b")
+    cfg = compose_cfg([f"ckpt={checkpoint}", f"reference_ckpt={checkpoint}", f"datasets=[{single}]", "ceilings=false",
+                       "bootstrap.draws=200", *QUIET, *SMALL_TILE], config_name="real_report")
+    record = real_report(cfg)
+    rows = {r["model"]: r for r in record["rows"]}
+    assert list(rows) == ["checkpoint", "reference checkpoint", "rule-based"]
+    for key in ("AP", "AP@0.5", "num_gt", "map_f1", "map_precision", "map_pred_km"):
+        assert rows["reference checkpoint"][key] == rows["checkpoint"][key], key
+    against = {r["against"]: r for r in record["bootstrap"]["rows"]}
+    assert list(against) == ["rule-based", "reference checkpoint"]
+    same = against["reference checkpoint"]
+    for part in ("ap", "map_f1"):
+        assert (same[part]["difference"], same[part]["low"], same[part]["high"], same[part]["share_ahead"]) == \
+            (0.0, 0.0, 0.0, 0.5), part
+    assert same["ap"]["margin"] is None and against["rule-based"]["ap"]["margin"] == pytest.approx(0.1)
+    markdown = (Path(cfg.paths.output_dir) / "real_report.md").read_text()
+    assert "- b: checkpoint minus reference checkpoint: AP +0.0 points, map F1 +0.000" in markdown
+    assert "- b: checkpoint minus reference checkpoint, 200 paired redraws" in markdown
+    assert record["reference_ckpt"] == str(checkpoint) and "reference checkpoint" in markdown.split("Tile AP in %")[1]
+
+    cfg = compose_cfg([f"reference_ckpt={checkpoint}", f"datasets=[{single}]", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match="reference_ckpt=.*compared with ckpt, which is missing"):
+        real_report(cfg)
+
+
 def test_pooled_map_scores_are_those_of_one_map():
     a = {"precision": 0.5, "recall": 1.0, "topo_precision": 1.0, "topo_recall": float("nan"), "pred_km": 2.0,
          "gt_km": 1.0, "pred_lanes": 3.0, "gt_lanes": 2.0, "pred_links": 1.0, "gt_links": 0.0,

@@ -15,7 +15,9 @@ dataset folder) and every model it measures what the other entry points measure,
   ``metric`` settings). The dataset's map scores pool its recordings as one map: precision weighted by
   predicted length, recall by driven GT length, topology by link counts (``pool_map_scores``).
 
-- with ``bootstrap.draws`` > 0 and both models, a paired bootstrap of checkpoint minus baseline
+- with ``reference_ckpt``, a second checkpoint scored the same way (the same ``inference`` overrides, the
+  same grid), for comparing two recipes or seeds on the same tiles;
+- with ``bootstrap.draws`` > 0, a paired bootstrap of checkpoint minus baseline (and minus the reference)
   (``metrics.bootstrap``): the tiles redrawn for AP, square blocks of every recording's map for map F1,
   both models scored on each draw; an interval for each difference and how often the checkpoint is ahead.
 - with ``ceilings``, two reference rows (``metrics.ceiling``): the GT lines cut to the trail mask, and also
@@ -45,7 +47,7 @@ from typing import Any
 from trailtr_pl.errors import ConfigError
 from trailtr_pl.sweep_summary import METRIC_COLUMNS
 
-CHECKPOINT, BASELINE = "checkpoint", "rule-based"
+CHECKPOINT, BASELINE, REFERENCE = "checkpoint", "rule-based", "reference checkpoint"
 # The two ceilings of ``metrics.ceiling``: the GT lines as far as the trails reach, and also on the ridge.
 CEILING_REACH, CEILING_RIDGE = "ceiling: GT cut to the trails", "ceiling: GT cut to the trails, on the ridge"
 # Tile metrics shown in the tables (CenterlineAP keys), with their column names: those of the sweep tables.
@@ -197,17 +199,18 @@ def coverage_table(rows: Sequence[Mapping[str, Any]]) -> str:
 
 
 def differences(rows: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Per dataset with both models: checkpoint minus baseline in AP (points) and map F1."""
+    """Per dataset: checkpoint minus baseline, and minus the reference checkpoint, in AP (points) and map F1."""
     by = {(row["dataset"], row["model"]): row for row in rows}
     lines = []
     for dataset in dict.fromkeys(row["dataset"] for row in rows):
-        learned, rule = by.get((dataset, CHECKPOINT)), by.get((dataset, BASELINE))
-        if learned is None or rule is None or learned["AP"] is None or rule["AP"] is None:
-            continue
-        f1 = ("map F1 –" if learned["map_f1"] is None or rule["map_f1"] is None
-              else f"map F1 {learned['map_f1'] - rule['map_f1']:+.3f}")
-        lines.append(f"- {dataset}: checkpoint minus rule-based: AP {100 * (learned['AP'] - rule['AP']):+.1f} "
-                     f"points, {f1}")
+        for other in (BASELINE, REFERENCE):
+            learned, rule = by.get((dataset, CHECKPOINT)), by.get((dataset, other))
+            if learned is None or rule is None or learned["AP"] is None or rule["AP"] is None:
+                continue
+            f1 = ("map F1 –" if learned["map_f1"] is None or rule["map_f1"] is None
+                  else f"map F1 {learned['map_f1'] - rule['map_f1']:+.3f}")
+            lines.append(f"- {dataset}: checkpoint minus {other}: AP {100 * (learned['AP'] - rule['AP']):+.1f} "
+                         f"points, {f1}")
     for dataset in dict.fromkeys(row["dataset"] for row in rows):
         ceiling = by.get((dataset, CEILING_RIDGE))
         if ceiling is None or not ceiling["AP"]:
@@ -229,7 +232,7 @@ def bootstrap_lines(bootstrap: Mapping[str, Any] | None) -> list[str]:
         ap = row["ap"]
         margin = (f" and by more than {100 * ap['margin']:g} points in {100 * ap['share_above_margin']:.0f} %"
                   if ap.get("share_above_margin") is not None else "")
-        text = (f"- {row['dataset']}: checkpoint minus rule-based, {ap['draws']:,} paired redraws, "
+        text = (f"- {row['dataset']}: checkpoint minus {row.get('against', BASELINE)}, {ap['draws']:,} paired redraws, "
                 f"{100 * ap['level']:g} % interval: AP {100 * ap['difference']:+.1f} points "
                 f"({100 * ap['low']:+.1f} to {100 * ap['high']:+.1f}) over its {ap['units']} tiles, ahead in "
                 f"{100 * ap['share_ahead']:.0f} % of the draws{margin}")
@@ -272,6 +275,8 @@ def report_markdown(record: Mapping[str, Any]) -> str:
     inference = json.dumps(record["inference"]) if record["inference"] else "as trained"
     model = (f"Checkpoint {record['ckpt']} (inference {inference}), on its grid" if record["ckpt"]
              else "No checkpoint: the rule-based baseline alone, on the config's grid")
+    if record.get("reference_ckpt"):
+        model += f"; reference checkpoint {record['reference_ckpt']} (the same inference and grid)"
     grid = record["grid"]
     baseline = (f"; the rule-based baseline with its smoothing sigma {record['baseline_grid_sigma']} cells"
                 if record["baseline_grid_sigma"] is not None else "")
@@ -320,6 +325,9 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
     if not isinstance(datasets, list) or not datasets or not all(isinstance(d, str) and d for d in datasets):
         raise ConfigError(f"datasets={cfg.datasets!r}: expected a non-empty list of dataset presets or folders, "
                           f"e.g. datasets=[av2,commonroad]")
+    if cfg.get("reference_ckpt") and not cfg.get("ckpt"):
+        raise ConfigError(f"reference_ckpt={cfg.reference_ckpt}: it is compared with ckpt, which is missing; "
+                          f"pass ckpt=PATH")
     if not cfg.get("ckpt") and not boolean(cfg, "baseline_enabled"):
         raise ConfigError("ckpt: missing and baseline_enabled=false: nothing to evaluate; pass ckpt=PATH")
     if boolean(cfg, "baseline_enabled") and cfg.baseline.get("criterion") is not None:
@@ -357,7 +365,8 @@ class ReportModel:
 
 
 def _models(cfg: Any) -> list[ReportModel]:
-    """The checkpoint (with the ``inference`` overrides) and the baseline on its grid (or the config's)."""
+    """The checkpoint (with the ``inference`` overrides), the reference checkpoint when given (the same
+    overrides, its grid the checkpoint's), and the baseline on the checkpoint's grid (or the config's)."""
     from omegaconf import OmegaConf
 
     from trailtr_pl.checkpoint import inference_overrides, load_trained
@@ -367,6 +376,12 @@ def _models(cfg: Any) -> list[ReportModel]:
     if cfg.get("ckpt"):
         net, grid, model_id = load_trained(cfg.ckpt, inference_overrides(cfg))
         models.append(ReportModel(CHECKPOINT, net, grid, model_id))
+    if cfg.get("reference_ckpt"):
+        net, grid, model_id = load_trained(cfg.reference_ckpt, inference_overrides(cfg))
+        if grid != models[0].grid:
+            raise ConfigError(f"reference_ckpt={cfg.reference_ckpt}: its grid differs from ckpt's ({grid} against "
+                              f"{models[0].grid}), so the two would not be scored on the same tiles")
+        models.append(ReportModel(REFERENCE, net, grid, model_id))
     if cfg.baseline_enabled:
         grid = models[0].grid if models else grid_from_config(cfg)
         if cfg.baseline.get("grid_sigma") is not None:
@@ -395,19 +410,21 @@ def ceiling_settings(cfg: Any, models: Sequence[ReportModel]) -> tuple[Any, Any]
 
 
 def paired_bootstrap(dataset: str, decisions: Mapping[str, Any], samples: Mapping[str, Mapping[str, Any]], *,
-                     draws: int, seed: int, level: float, block_m: float, ap_margin: float | None) -> dict[str, Any]:
-    """One dataset's bootstrap row: checkpoint minus baseline in AP over its tiles (``decisions``: label ->
-    ``TileDecisions``) and in map F1 over the blocks of the recordings both models have map samples for
-    (``samples``: label -> recording -> ``MapSamples``; None when there is none). ``ap_margin`` in points."""
+                     draws: int, seed: int, level: float, block_m: float, ap_margin: float | None,
+                     against: str = BASELINE) -> dict[str, Any]:
+    """One dataset's bootstrap row: checkpoint minus ``against`` (the baseline or the reference checkpoint)
+    in AP over its tiles (``decisions``: label -> ``TileDecisions``) and in map F1 over the blocks of the
+    recordings both models have map samples for (``samples``: label -> recording -> ``MapSamples``; None
+    when there is none). ``ap_margin`` in points."""
     from trailtr_pl.metrics.bootstrap import paired_ap_bootstrap, paired_map_f1_bootstrap
 
-    ap = paired_ap_bootstrap(decisions[CHECKPOINT], decisions[BASELINE], draws=draws, seed=seed, level=level,
+    ap = paired_ap_bootstrap(decisions[CHECKPOINT], decisions[against], draws=draws, seed=seed, level=level,
                              margin=None if ap_margin is None else ap_margin / 100)
-    names = [name for name in samples.get(CHECKPOINT, {}) if name in samples.get(BASELINE, {})]
-    f1 = (paired_map_f1_bootstrap([samples[CHECKPOINT][n] for n in names], [samples[BASELINE][n] for n in names],
+    names = [name for name in samples.get(CHECKPOINT, {}) if name in samples.get(against, {})]
+    f1 = (paired_map_f1_bootstrap([samples[CHECKPOINT][n] for n in names], [samples[against][n] for n in names],
                                   block_m=block_m, draws=draws, seed=seed, level=level) if names else None)
-    return {"dataset": dataset, "ap": ap.to_dict(), "map_f1": None if f1 is None else f1.to_dict(),
-            "map_recordings": names}
+    return {"dataset": dataset, "against": against, "ap": ap.to_dict(),
+            "map_f1": None if f1 is None else f1.to_dict(), "map_recordings": names}
 
 
 def real_report(cfg: Any) -> dict[str, Any]:
@@ -508,12 +525,14 @@ def real_report(cfg: Any) -> dict[str, Any]:
             line = rows[-1]
             print(f"[real_report] {where}: AP {100 * line['AP']:.1f}, map F1 {_f1(line['map_f1'])}, "
                   f"topology F1 {_f1(line['map_topo_f1'])}")
-        if draws and CHECKPOINT in decisions and BASELINE in decisions:
-            margin = cfg.bootstrap.get("ap_margin")
+        for against in (BASELINE, REFERENCE):
+            if not (draws and CHECKPOINT in decisions and against in decisions):
+                continue
+            margin = cfg.bootstrap.get("ap_margin") if against == BASELINE else None
             bootstrap_rows.append(paired_bootstrap(
                 entry.name, decisions, samples, draws=draws, seed=int(cfg.bootstrap.seed),
                 level=float(cfg.bootstrap.level), block_m=float(cfg.bootstrap.block_m),
-                ap_margin=None if margin is None else float(margin)))
+                ap_margin=None if margin is None else float(margin), against=against))
             print(bootstrap_lines({"block_m": float(cfg.bootstrap.block_m), "rows": bootstrap_rows[-1:]})[0])
         if cfg.ceilings:
             loader = split_loader(cfg, ceiling_grid, split, lambda fs=dataset_folders: {split: list(fs)},
@@ -528,6 +547,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
 
     grid = models[0].grid
     record = {"split": split, "ckpt": str(cfg.ckpt) if cfg.get("ckpt") else None,
+              "reference_ckpt": str(cfg.reference_ckpt) if cfg.get("reference_ckpt") else None,
               "inference": inference_overrides(cfg), "grid": grid.to_dict(),
               "baseline_grid_sigma": next((m.grid.sigma for m in models if m.label == BASELINE), None),
               "datasets": [{"name": e.name, "source": e.source, "recordings": [str(f) for f in folders[e.name]]}
