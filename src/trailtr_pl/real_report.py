@@ -446,7 +446,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
     )
     from trailtr_pl.format import META_FILE, read_meta
     from trailtr_pl.mapping.build import MapModel, build_maps, output_plan, settings_on_grid
-    from trailtr_pl.mapping.map_score import map_samples, metric_settings, score_map
+    from trailtr_pl.mapping.map_score import metric_settings, score_map_and_samples
     from trailtr_pl.mapping.store import safe_component
     from trailtr_pl.metrics.coverage import coverage_recall
 
@@ -500,21 +500,16 @@ def real_report(cfg: Any) -> dict[str, Any]:
             plan = output_plan(list(recordings.values()), out=maps_root, subfolders=True)
             print(f"[real_report] {where}: maps of {len(plan)} recordings -> {maps_root}")
             build_maps(mapper, plan, trail_chunk_rows=int(cfg.map.trail_chunk_rows))
-            map_scores = {}
+            map_scores, samples[model.label] = {}, {}
             for (name, folder), (_, out, _) in zip(recordings.items(), plan, strict=True):
                 try:
-                    map_scores[name] = score_map(out, folder, settings=metric,
-                                                 supported_only=bool(cfg.metric.supported_only),
-                                                 min_support_fraction=float(cfg.metric.min_support_fraction))
+                    map_scores[name], samples[model.label][name] = score_map_and_samples(
+                        out, folder, settings=metric, supported_only=bool(cfg.metric.supported_only),
+                        min_support_fraction=float(cfg.metric.min_support_fraction))
                 except DatasetConfigError as error:  # a recording without (driven) GT lanes has no map score
                     map_errors.append(f"{entry.name}/{name} ({model.label}): {error}")
                     print(f"[real_report] warning: no map score for {entry.name}/{name}: {error}")
             decisions[model.label] = tiles.decisions
-            if draws:
-                samples[model.label] = {
-                    name: map_samples(out, folder, settings=metric, supported_only=bool(cfg.metric.supported_only),
-                                      min_support_fraction=float(cfg.metric.min_support_fraction))
-                    for (name, folder), (_, out, _) in zip(recordings.items(), plan, strict=True) if name in map_scores}
             pooled = pool_map_scores(list(map_scores.values())) if map_scores else None
             rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings),
                                   coverage=coverage_recall(*tiles.gt_coverage)))

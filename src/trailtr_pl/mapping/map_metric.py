@@ -143,6 +143,13 @@ def _reachable(a: int, b: int, successors: list[list[int]], lengths: list[float]
 def map_metrics(pred: Sequence[Lane], gt: Sequence[Lane], *,
                 settings: MapMetricSettings = MapMetricSettings()) -> dict[str, float]:
     """Geometric and topological precision/recall/F1 (module docstring) plus lengths and link counts."""
+    return map_metrics_and_matches(pred, gt, settings=settings)[0]
+
+
+def map_metrics_and_matches(pred: Sequence[Lane], gt: Sequence[Lane], *, settings: MapMetricSettings = MapMetricSettings()
+                            ) -> tuple[dict[str, float], SampleMatch, SampleMatch]:
+    """``map_metrics`` with the sample matches behind it: (scores, prediction against GT, GT against
+    prediction), for a bootstrap of the lengths (``metrics.bootstrap.MapSamples``)."""
     pred_match = match_samples(pred, gt, settings=settings)
     gt_match = match_samples(gt, pred, settings=settings)
     pred_km = float(pred_match.weight.sum()) / 1000
@@ -154,12 +161,13 @@ def map_metrics(pred: Sequence[Lane], gt: Sequence[Lane], *,
     topo_p = topo_p_hits / pred_links if pred_links else float("nan")
     topo_r = topo_r_hits / gt_links if gt_links else float("nan")
     matched = pred_match.weight[pred_match.matched_lane >= 0].sum()
-    return {"precision": precision, "recall": recall, "f1": f1_score(precision, recall),
+    scores = {"precision": precision, "recall": recall, "f1": f1_score(precision, recall),
             "topo_precision": topo_p, "topo_recall": topo_r, "topo_f1": f1_score(topo_p, topo_r),
             "pred_km": pred_km, "gt_km": gt_km, "pred_lanes": float(len(pred)), "gt_lanes": float(len(gt)),
             "pred_links": float(pred_links), "gt_links": float(gt_links),
             "pred_km_unmapped": float(pred_match.weight[pred_match.unmapped].sum()) / 1000,
             "precision_mapped": _share(matched, pred_match.weight[~pred_match.unmapped].sum())}
+    return scores, pred_match, gt_match
 
 
 def _share(part: float, whole: float) -> float:

@@ -13,7 +13,7 @@ from typing import Any
 from trailtr_pl.data.support import filter_supported_lanes
 from trailtr_pl.errors import DatasetConfigError
 from trailtr_pl.format import LANES_FILE, TRAILS_FILE, read_dataset, read_lanes
-from trailtr_pl.mapping.map_metric import MapMetricSettings, f1_score, map_metrics, match_samples
+from trailtr_pl.mapping.map_metric import MapMetricSettings, SampleMatch, f1_score, map_metrics_and_matches
 from trailtr_pl.metrics.bootstrap import MapSamples
 
 
@@ -39,35 +39,36 @@ def score_map(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings,
     Precision is always measured against every GT lane (a predicted lane on a real lane is right even
     where few trails drove it). With ``supported_only``, recall counts only the lanes the dataset's trails
     support, since no map built from trails can know the others."""
+    return score_map_and_samples(pred, gt, settings=settings, supported_only=supported_only,
+                                 min_support_fraction=min_support_fraction)[0]
+
+
+def score_map_and_samples(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings,
+                          supported_only: bool = True, min_support_fraction: float = 0.5
+                          ) -> tuple[dict[str, float], MapSamples]:
+    """``score_map`` and the length samples behind its precision and recall, for a bootstrap: the predicted
+    samples as matched against every GT lane, the GT samples recall counts (with ``supported_only``, those
+    of the driven lanes) as matched against the predicted lanes."""
     pred_lanes, gt_lanes = read_lanes(_lanes_path(pred)), read_lanes(_lanes_path(gt))
     if not gt_lanes:
         raise DatasetConfigError(f"gt={gt}: holds no lane; precision and recall against no ground truth mean "
                                  f"nothing")
-    scores = map_metrics(pred_lanes, gt_lanes, settings=settings)
+    scores, pred_match, gt_match = map_metrics_and_matches(pred_lanes, gt_lanes, settings=settings)
     if supported_only:
         driven = supported_subset(gt, gt_lanes, min_support_fraction=min_support_fraction)
         if not driven:
             raise DatasetConfigError(f"gt={gt}: none of its {len(gt_lanes)} lanes is driven by its trails, so "
                                      f"recall over driven lanes is undefined (are the trails on their lanes? "
                                      f"supported_only=false measures against every lane)")
-        against_driven = map_metrics(pred_lanes, driven, settings=settings)
+        against_driven, _, gt_match = map_metrics_and_matches(pred_lanes, driven, settings=settings)
         for key in ("recall", "topo_recall", "gt_km", "gt_lanes", "gt_links"):
             scores[key] = against_driven[key]
         scores["f1"] = f1_score(scores["precision"], scores["recall"])
         scores["topo_f1"] = f1_score(scores["topo_precision"], scores["topo_recall"])
-    return scores
+    return scores, _samples(pred_match, gt_match)
 
 
-def map_samples(pred: str | Path, gt: str | Path, *, settings: MapMetricSettings, supported_only: bool = True,
-                min_support_fraction: float = 0.5) -> MapSamples:
-    """The length samples behind ``score_map``'s precision and recall, for a bootstrap: the predicted
-    samples matched against every GT lane, the GT samples (with ``supported_only``, of the driven lanes
-    only) matched against the predicted lanes."""
-    pred_lanes, gt_lanes = read_lanes(_lanes_path(pred)), read_lanes(_lanes_path(gt))
-    recall_lanes = (supported_subset(gt, gt_lanes, min_support_fraction=min_support_fraction) if supported_only
-                    else gt_lanes)
-    pred_match = match_samples(pred_lanes, gt_lanes, settings=settings)
-    gt_match = match_samples(recall_lanes, pred_lanes, settings=settings)
+def _samples(pred_match: SampleMatch, gt_match: SampleMatch) -> MapSamples:
     return MapSamples(pred_xy=pred_match.xy, pred_weight=pred_match.weight, pred_matched=pred_match.matched_lane >= 0,
                       gt_xy=gt_match.xy, gt_weight=gt_match.weight, gt_matched=gt_match.matched_lane >= 0)
 

@@ -120,7 +120,8 @@ def paired_interval(a: np.ndarray, b: np.ndarray, observed: float, *, level: flo
                     margin: float | None = None) -> PairedInterval:
     """Percentile interval, share ahead and share above ``margin`` of the per-draw differences ``a - b``
     ((D,) each) of a bootstrap over ``units`` units; ``observed`` is the difference on the data as it is."""
-    _check_level(level)
+    if not 0 < level < 1:
+        raise ValueError(f"the interval's level must lie strictly between 0 and 1, got {level!r}")
     difference = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
     tail = (1 - level) / 2
     low, high = np.quantile(difference, [tail, 1 - tail])
@@ -131,16 +132,10 @@ def paired_interval(a: np.ndarray, b: np.ndarray, observed: float, *, level: flo
                           margin=None if margin is None else float(margin), share_above_margin=above)
 
 
-def _check_level(level: float) -> None:
-    if not 0 < level < 1:
-        raise ValueError(f"the interval's level must lie strictly between 0 and 1, got {level!r}")
-
-
 def paired_ap_bootstrap(a: TileDecisions, b: TileDecisions, *, draws: int, seed: int, level: float = 0.95,
                         margin: float | None = None) -> PairedInterval:
     """Mean AP (0-1) of ``a`` minus that of ``b`` on the same tiles, tiles redrawn ``draws`` times;
     ``margin`` in the same units (0.1: ten points)."""
-    _check_level(level)
     if a.num_tiles != b.num_tiles or not torch.equal(a.gt_counts.cpu(), b.gt_counts.cpu()):
         raise ValueError(f"a paired bootstrap needs both models on the same tiles: {a.num_tiles} and {b.num_tiles} "
                          f"tiles, GT lines {int(a.gt_counts.sum())} and {int(b.gt_counts.sum())}")
@@ -212,7 +207,6 @@ def paired_map_f1_bootstrap(a: Sequence[MapSamples], b: Sequence[MapSamples], *,
                             seed: int, level: float = 0.95) -> PairedInterval:
     """Pooled map F1 of model ``a`` minus model ``b`` (one ``MapSamples`` per recording, the same recordings
     in the same order), with the square blocks of every recording redrawn ``draws`` times."""
-    _check_level(level)
     if len(a) != len(b):
         raise ValueError(f"a paired bootstrap needs both models' maps of the same recordings, got {len(a)} and {len(b)}")
     if not block_m > 0:
