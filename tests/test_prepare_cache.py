@@ -84,3 +84,19 @@ def test_simulated_sources_key_on_the_simulator_version(monkeypatch, tmp_path):
     monkeypatch.setenv("SUMO_HOME", str(tmp_path / "sumo"))
     assert simulator_versions(town)["SUMO_HOME"] == str((tmp_path / "sumo").resolve())
     assert split_cache_dir(tmp_path, "town", "val", town) != after["town"]
+
+
+def test_a_simulation_run_in_the_process_leaves_the_key_unchanged(monkeypatch, tmp_path):
+    """``import sumo`` exports the wheel's SUMO_HOME; a key that read it changed within one process after
+    the first town was simulated, and the next prepare call of the same run built the towns again."""
+    import importlib.util
+
+    from trailtr_pl.dataset_cache import _wheel_sumo_home, split_cache_dir
+
+    wheel = Path(next(iter(importlib.util.find_spec("sumo").submodule_search_locations)))
+    assert _wheel_sumo_home() == wheel.resolve() and (wheel / "bin").is_dir()
+    monkeypatch.delenv("SUMO_HOME", raising=False)
+    town = {"_target_": "trailtr_pl.sim.source.SimTownSource", "seed": 0}
+    before = split_cache_dir(tmp_path, "town", "val", town)
+    monkeypatch.setenv("SUMO_HOME", str(wheel))  # what `import sumo` does, without changing this process for good
+    assert split_cache_dir(tmp_path, "town", "val", town) == before

@@ -88,7 +88,11 @@ def _targets(spec: Any) -> list[str]:
 def simulator_versions(spec: Any) -> dict[str, str]:
     """Package -> installed version of the simulator a spec runs ({} for a spec without a ``trailtr_pl.sim``
     target: converters of real data and folders do not depend on it). A ``SUMO_HOME`` that
-    ``sim.sumo_run`` would run instead of the wheel's SUMO is recorded too, by its path."""
+    ``sim.sumo_run`` would run instead of the wheel's SUMO is recorded too, by its path.
+
+    The wheel's own SUMO_HOME is not recorded: ``import sumo`` (which every simulation does) exports it
+    into the environment, so recording it would give one split two keys within one process, before and
+    after its first simulation, and build the same towns twice."""
     import importlib.metadata
     import os
 
@@ -102,8 +106,21 @@ def simulator_versions(spec: Any) -> dict[str, str]:
             versions[package] = "not installed"
     home = os.environ.get("SUMO_HOME")
     if home and Path(home, "bin").is_dir():  # sim.sumo_run.sumo_home's rule
-        versions["SUMO_HOME"] = str(Path(home).resolve())
+        resolved = Path(home).resolve()
+        if resolved != _wheel_sumo_home():
+            versions["SUMO_HOME"] = str(resolved)
     return versions
+
+
+def _wheel_sumo_home() -> Path | None:
+    """Resolved folder of the installed ``eclipse-sumo`` wheel's ``sumo`` package (its SUMO_HOME), found
+    without importing it (the import would set SUMO_HOME); None when it is not installed."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("sumo")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    return Path(next(iter(spec.submodule_search_locations))).resolve()
 
 
 def split_cache_key(split_spec: Mapping[str, Any], manifest: list[tuple[str, str, int, int]] | None = None,
