@@ -11,7 +11,10 @@
 # val split puts 100 % of its gaps inside the simulated p1-p99 (0 % before), against AV2's 74 % (its
 # other gaps are 0.0995 s, jitter below the exact 0.1 s). Trained with experiment=quickstart_window at
 # 3,200 steps (seed 0) it transferred worse than on the 0.5 s towns: organic_5 46.5 AP (48.0), AV2
-# 22.9 (25.5), CommonRoad 20.4 (24.7), so the quickstart recipes stay on sim_organic_plus_wide.
+# 22.9 (25.5), CommonRoad 20.4 (24.7). Two seeds of experiment=quickstart (1,600 steps, 2026-12-24) then
+# showed that to be the seed spread: level in tile AP (AV2 -1.8 / -0.2, CommonRoad -2.8 / +3.6,
+# sim_organic_short +0.9 / -0.2 against the 0.5 s towns), AV2 map F1 0.013 lower for both. The quickstart
+# recipes stay on sim_organic_plus_wide, which every README figure was measured on.
 defaults:
   - sim_organic_plus_wide
   - _self_
