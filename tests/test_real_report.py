@@ -42,7 +42,7 @@ def _direct_map_scores(compose_cfg, folder: Path, out: Path, model: list[str]) -
                                         config_name="evaluate_map"))
 
 
-def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path):  # noqa: F811
+def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path, capfd):  # noqa: F811
     """Two small datasets (two roads; the second of them alone), the tiny checkpoint with an inference override and
     the baseline: every row is what evaluate, or predict + evaluate_map, give on their own."""
     from trailtr_pl.evaluate import evaluate
@@ -54,6 +54,7 @@ def test_rows_match_evaluate_and_evaluate_map(compose_cfg, checkpoint, tmp_path)
     cfg = compose_cfg([f"ckpt={checkpoint}", f"datasets=[{roads},{single}]", inference, *QUIET, *SMALL_TILE],
                       config_name="real_report")
     record = real_report(cfg)
+    assert "batch/s" not in capfd.readouterr().err  # progress=false: no tile-scoring progress bars either
     out = Path(cfg.paths.output_dir)
     assert json.loads((out / "real_report.json").read_text())["rows"] == record["rows"]
     markdown = (out / "real_report.md").read_text()

@@ -88,11 +88,12 @@ class TileScores:
 
 def score_tiles(predict: Predictor, loader: Iterable[dict[str, Any]], grid: GridSpec, *, device: torch.device,
                 max_tiles: int | None = None, keep_examples: bool = False, by_dataset: bool = False,
-                coverage: bool = False, desc: str = "evaluate") -> TileScores:
+                coverage: bool = False, desc: str = "evaluate", progress: bool = True) -> TileScores:
     """The tile metric (``centerline_metric``) of ``predict`` (``net_predictor`` for a network,
     ``ceiling_predictor`` for the GT-derived ceilings) over the batches of ``loader``, stopping after
     ``max_tiles`` tiles (None: all); ``by_dataset`` adds one metric per trail dataset the tiles come from,
-    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``)."""
+    ``coverage`` each GT line's trail coverage and nearest prediction (``TileScores.gt_coverage``);
+    ``progress`` shows a progress bar named ``desc``."""
     from tqdm import tqdm
 
     from trailtr_pl.metrics.coverage import gt_coverage_and_nearest
@@ -105,7 +106,7 @@ def score_tiles(predict: Predictor, loader: Iterable[dict[str, Any]], grid: Grid
     nearest: list[np.ndarray] = []
     seen = tiles_with_gt = 0
     with torch.no_grad():
-        for batch in tqdm(loader, desc=desc, unit="batch"):
+        for batch in tqdm(loader, desc=desc, unit="batch", disable=not progress):
             preds, targets = batch_predictions(predict, batch, device)
             metric.update(preds, targets)
             if coverage:

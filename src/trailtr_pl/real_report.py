@@ -487,7 +487,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
             loader = split_loader(cfg, model.grid, split, lambda fs=dataset_folders: {split: list(fs)},
                                   name=entry.name)
             tiles = score_tiles(net_predictor(model.net.to(device), model.grid, device), loader, model.grid,
-                                device=device, by_dataset=True, coverage=True, desc=f"real_report {where}")
+                                device=device, by_dataset=True, coverage=True, desc=f"real_report {where}",
+                                progress=bool(cfg.progress))
             check_ground_truth(tiles.metrics, where=where)
             print(format_results(tiles.metrics, title=f"{where}, {int(tiles.metrics['tiles'])} tiles"))
             mapper = MapModel(net=model.net, model_id=model.model_id, device=device, progress=bool(cfg.progress),
@@ -534,7 +535,8 @@ def real_report(cfg: Any) -> dict[str, Any]:
                                   name=entry.name)
             for label, snap in ((CEILING_REACH, None), (CEILING_RIDGE, ridge)):
                 tiles = score_tiles(ceiling_predictor(ceiling_grid, snap, device), loader, ceiling_grid,
-                                    device=device, by_dataset=True, desc=f"real_report {entry.name}/{split}, {label}")
+                                    device=device, by_dataset=True, desc=f"real_report {entry.name}/{split}, {label}",
+                                    progress=bool(cfg.progress))
                 rows.append(score_row(entry.name, label, tiles.metrics, None, recordings=len(recordings)))
                 recording_rows += [score_row(entry.name, label, tiles.by_dataset[name], None, recording=name)
                                    for name in recordings if name in tiles.by_dataset]
