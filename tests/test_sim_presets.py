@@ -18,8 +18,8 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original", "sim_organic_lefthand",
            "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
-COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_short",
-            "sim_organic_plus_wide_short")
+COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_plus_wide_centred",
+            "sim_organic_short", "sim_organic_plus_wide_short")
 
 
 @pytest.fixture(scope="module")
@@ -146,6 +146,21 @@ def test_rates_preset_records_the_plus_wide_towns_at_three_steps(presets):
     for split in ("val", "test"):
         assert presets["sim_organic_plus_wide_rates"]["splits"][split] == presets["sim_organic"]["splits"][split]
         assert {t.simulation.step_s for t in rates[split].towns} == {0.5}
+
+
+def test_centred_preset_turns_the_sublane_model_off_in_half_of_the_plus_wide_towns(presets):
+    plain, centred = sources(presets["sim_organic_plus_wide"]), sources(presets["sim_organic_plus_wide_centred"])
+    resolutions = []
+    for part in ("town", "wide"):
+        towns, same = centred["train"].sources[part].towns, plain["train"].sources[part].towns
+        # The same towns (networks, seeds, demand, step), only the lateral model differs.
+        assert [(t.name, t.network, t.network_seed, t.demand, t.simulation.step_s) for t in towns] == \
+            [(t.name, t.network, t.network_seed, t.demand, t.simulation.step_s) for t in same]
+        resolutions += [t.simulation.lateral_resolution_m for t in towns]
+        assert {t.simulation.lateral_resolution_m for t in same} == {0.8}
+    assert sorted(resolutions) == [-1, -1, -1, -1, 0.8, 0.8, 0.8, 0.8]
+    for split in ("val", "test"):
+        assert presets["sim_organic_plus_wide_centred"]["splits"][split] == presets["sim_organic"]["splits"][split]
 
 
 def test_mixed_preset_splits_are_disjoint(presets):

@@ -18,8 +18,10 @@ FCD_COLUMNS = {"timestep_time": "time", "vehicle_id": "id", "vehicle_x": "x", "v
 @dataclass(frozen=True)
 class SimulationSettings:
     """``step_s``: simulation and recording step. ``lateral_resolution_m``: sublane width; vehicles move
-    sideways within lanes in steps of it. ``time_to_teleport_s``: how long a stuck vehicle waits before
-    SUMO moves it ahead (its trail is split there)."""
+    sideways within lanes in steps of it (SUMO's sublane model); -1, SUMO's own default, switches that
+    model off: every vehicle then drives on its lane's centre line and changes lanes within one step.
+    ``time_to_teleport_s``: how long a stuck vehicle waits before SUMO moves it ahead (its trail is split
+    there)."""
 
     step_s: float = 0.5
     lateral_resolution_m: float = 0.8
