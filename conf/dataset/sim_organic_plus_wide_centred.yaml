@@ -6,6 +6,9 @@
 # USA_Lanker-1_1 spreads only -0.49 to +0.31 m, and there every learned checkpoint so far lost to the
 # rule-based baseline by 20 to 38 AP (docs/sim_to_real.md, "Lane-centred towns"). The two kinds of town
 # together span both. Validation and test stay sim_organic's organic_5 and organic_6 (sublane model on).
+# Measured (2026-12-24, two seeds of experiment=quickstart): road-lane offsets +0.09 m median (CommonRoad
+# +0.09), but no gain: AV2 -1.5 / -1.1 AP, CommonRoad -3.7 / +2.8 AP and map F1 0.02 lower for both,
+# USA_Lanker-1_1 +4.8 / +7.4 AP (still 23-31 behind the baseline). Kept for further runs, not used by a recipe.
 defaults:
   - sim_organic_plus_wide
   - _self_
