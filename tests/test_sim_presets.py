@@ -19,7 +19,7 @@ PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original
            "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
 COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_plus_wide_centred",
-            "sim_organic_short", "sim_organic_plus_wide_short")
+            "sim_organic_plus_wide_scenes", "sim_organic_short", "sim_organic_plus_wide_short")
 
 
 @pytest.fixture(scope="module")
@@ -161,6 +161,24 @@ def test_centred_preset_turns_the_sublane_model_off_in_half_of_the_plus_wide_tow
     assert sorted(resolutions) == [-1, -1, -1, -1, 0.8, 0.8, 0.8, 0.8]
     for split in ("val", "test"):
         assert presets["sim_organic_plus_wide_centred"]["splits"][split] == presets["sim_organic"]["splits"][split]
+
+
+def test_scenes_preset_adds_four_scene_towns_to_the_plus_wide_towns(presets):
+    plain, scenes = sources(presets["sim_organic_plus_wide"]), sources(presets["sim_organic_plus_wide_scenes"])
+    assert set(scenes["train"].sources) == {"town", "wide", "scenes"}
+    for part in ("town", "wide"):
+        assert presets["sim_organic_plus_wide_scenes"]["splits"]["train"]["sources"][part] == \
+            presets["sim_organic_plus_wide"]["splits"]["train"]["sources"][part]
+        assert plain["train"].sources[part].scenes is None
+    added = scenes["train"].sources["scenes"]
+    assert added.scenes is not None and added.scenes.radius_m == 60.0
+    assert (added.scenes.min_seconds, added.scenes.max_seconds) == (3.0, 10.0)
+    fleet_towns = {(t.network, t.network_seed) for part in ("town", "wide") for t in plain["train"].sources[part].towns}
+    # Networks of the training towns (never the validation or test ones), with new traffic on them.
+    assert len(added.towns) == 4 and {(t.network, t.network_seed) for t in added.towns} <= fleet_towns
+    assert {t.sim_seed for t in added.towns} == {1}
+    for split in ("val", "test"):
+        assert presets["sim_organic_plus_wide_scenes"]["splits"][split] == presets["sim_organic"]["splits"][split]
 
 
 def test_mixed_preset_splits_are_disjoint(presets):

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 import tempfile
 import time
@@ -18,12 +19,14 @@ from trailtr_pl.atomic import scratch_directory
 from trailtr_pl.format import DatasetMeta, write_dataset
 from trailtr_pl.sim.build_town import recording_name, run_seeds, simulate_town
 from trailtr_pl.sim.fleet import record_fleet
+from trailtr_pl.sim.scenes import SceneRecorder, record_scenes
 from trailtr_pl.sim.sensors import SensorModel, apply_sensor_model
 from trailtr_pl.sim.town import TownSpec, town_from_dict, town_to_dict
 
 
 class SimTownSource:
-    """Simulate each town with SUMO, record it with ``num_egos`` fleet vehicles and a sensor model.
+    """Simulate each town with SUMO, record it with ``num_egos`` fleet vehicles (or with roadside
+    ``scenes``) and a sensor model.
 
     Args:
         towns: town specs as dicts (see ``town.town_from_dict``): ``name``, ``network``, seeds, ...
@@ -36,6 +39,9 @@ class SimTownSource:
             same road networks.
         town_defaults: keys every town gets unless it sets them (e.g. ``{"lefthand": true}``).
         ego_position_noise_m, ego_yaw_noise_rad: localisation noise of the egos' own trails.
+        scenes: record each town with fixed roadside observers instead of the fleet
+            (``trailtr_pl.sim.scenes``; a dict is taken as SceneRecorder keywords); ``num_egos``,
+            ``sensor_range_m`` and the ego noise are then unused.
         log: progress printer (one line per town and stage; every line names its town).
         workers: towns built at a time. SUMO runs as a subprocess and most of a town's time is spent
             there, so two threads keep two cores busy; each town depends only on its own seeds, so the
@@ -46,6 +52,7 @@ class SimTownSource:
                  sensor_range_m: float = 50.0, duration_s: float = 900.0, warmup_s: float = 120.0,
                  seed: int = 0, town_defaults: dict[str, Any] | None = None,
                  ego_position_noise_m: float = 0.05, ego_yaw_noise_rad: float = 0.005,
+                 scenes: SceneRecorder | dict[str, Any] | None = None,
                  log: Callable[[str], None] | None = None, workers: int = 2) -> None:
         defaults = {"duration_s": duration_s, "warmup_s": warmup_s, **(town_defaults or {})}
         self.towns: list[TownSpec] = [town_from_dict(t, defaults) for t in towns]
@@ -62,6 +69,7 @@ class SimTownSource:
         self.seed = seed
         self.ego_position_noise_m = ego_position_noise_m
         self.ego_yaw_noise_rad = ego_yaw_noise_rad
+        self.scenes = scenes if isinstance(scenes, SceneRecorder) or scenes is None else SceneRecorder(**scenes)
         self.log = log or _print_flush
         if workers < 1:
             raise ValueError(f"SimTownSource: workers must be at least 1, got {workers}")
@@ -89,18 +97,28 @@ class SimTownSource:
             sim = simulate_town(town, workdir=workdir, seed=self.seed, log=self.log)
         seconds = dict(sim.seconds)
         start = time.perf_counter()
-        recorded = record_fleet(sim.vehicles, num_egos=self.num_egos, sensor_range_m=self.sensor_range_m,
-                                ego_position_noise_m=self.ego_position_noise_m,
-                                ego_yaw_noise_rad=self.ego_yaw_noise_rad, seed=seeds["fleet"])
+        if self.scenes is None:
+            recorded = record_fleet(sim.vehicles, num_egos=self.num_egos, sensor_range_m=self.sensor_range_m,
+                                    ego_position_noise_m=self.ego_position_noise_m,
+                                    ego_yaw_noise_rad=self.ego_yaw_noise_rad, seed=seeds["fleet"])
+        else:
+            recorded = record_scenes(sim.vehicles, self.scenes, seed=seeds["fleet"])
         sensed = apply_sensor_model(recorded, self.sensor, seed=seeds["sensor"])
         seconds["fleet and sensor"] = time.perf_counter() - start
         self.log(f"[sim] {town.name}: fleet and sensor {seconds['fleet and sensor']:.1f} s, "
                  f"{len(sensed)} of {len(sim.vehicles)} vehicle states observed")
+        if self.scenes is None:
+            recorder = {"num_egos": self.num_egos, "sensor_range_m": self.sensor_range_m}
+            seen_by = ""
+        else:
+            recorder = {"scenes": dataclasses.asdict(self.scenes)}
+            seen_by = f" by {self.scenes.count} roadside scenes"
         meta = DatasetMeta(name=town.name, frame="local", lefthand=sim.lefthand, source=_source_label(),
                            description=f"SUMO simulation of town {town.name!r}, recording "
-                                       f"{recording_name(town, self.seed)}, sensor {self.sensor.name!r}",
-                           extra={"town": town_to_dict(town), "seed": self.seed, "num_egos": self.num_egos,
-                                  "sensor_range_m": self.sensor_range_m, "sensor": self.sensor.name})
+                                       f"{recording_name(town, self.seed)}{seen_by}, sensor "
+                                       f"{self.sensor.name!r}",
+                           extra={"town": town_to_dict(town), "seed": self.seed, **recorder,
+                                  "sensor": self.sensor.name})
         start = time.perf_counter()
         write_dataset(folder, meta, sensed, sim.lanes)
         seconds["write"] = time.perf_counter() - start

@@ -1,0 +1,36 @@
+# sim_organic_plus_wide plus four towns recorded as roadside scenes (trailtr_pl.sim.scenes): every
+# vehicle inside a 60 m disk, over 3 to 10 s, the way CommonRoad's NGSIM cameras, inD's drone and MONA's
+# video record traffic, instead of 40 egos' views over 15 minutes. Why (issue 15): on the NGSIM
+# arterial USA_Lanker-1_1 every learned checkpoint trails the tuned baseline by 20-38 AP; its trails
+# are 4 s dashes on every lane at once (docs/sim_to_real.md "Where every checkpoint loses on
+# CommonRoad"), which neither the fleet's towns nor 4 s windows of them (a few trails a tile) show.
+# Track durations: CommonRoad median 5 s, p95 10 s (README trail-statistics table); 3-10 s spans it.
+# The scene towns reuse network seeds of the fleet towns (two generated, two wide) with new traffic
+# (sim_seed 1). Augmented training draws each tile's town uniformly, so 4 of 12 tiles are scenes.
+defaults:
+  - sim_organic_plus_wide
+  - _self_
+
+name: sim_organic_plus_wide_scenes
+scenes:
+  count: 300              # scenes per town over its 15 minutes
+  radius_m: 60.0          # the observed disk: a camera's or a drone's view of one junction or block
+  min_seconds: 3.0
+  max_seconds: 10.0
+  anchor_min_speed_mps: 2.0  # scenes centred on moving vehicles: on any state 59 % of the rows stood in queues (CommonRoad 31 %)
+splits:
+  train:
+    sources:
+      scenes:
+        _target_: trailtr_pl.sim.source.SimTownSource
+        sensor: ${sensor_source}
+        duration_s: ${dataset.organic.sim.duration_s}
+        warmup_s: ${dataset.organic.sim.warmup_s}
+        town_defaults: ${dataset.organic.sim.town_defaults}
+        seed: 0
+        scenes: ${dataset.scenes}
+        towns:
+          - {name: organic_scenes_1, network_seed: 1, sim_seed: 1, network: {kind: random, iterations: 60}}
+          - {name: organic_scenes_3, network_seed: 3, sim_seed: 1, network: {kind: random, iterations: 60, min_distance_m: 100.0}}
+          - {name: organic_wide_scenes_2, network_seed: 2, sim_seed: 1, network: {kind: random, iterations: 60, road_types: wide}}
+          - {name: organic_wide_scenes_4, network_seed: 4, sim_seed: 1, network: {kind: random, iterations: 50, on_grid: true, road_types: wide}}
