@@ -10,15 +10,18 @@ from a simulation:
 * ``count`` scenes per recording. A scene is centred on the position of a vehicle state drawn uniformly
   from the states moving at ``anchor_min_speed_mps`` or more (from all states if none does), so scenes
   fall where traffic flows (busy roads get more of them, as cameras do; centred on any state, 59 % of
-  the recorded rows stood still in queues, against 31 % on CommonRoad), and lasts a duration drawn uniformly in ``[min_seconds, max_seconds]``; it starts a uniform share of that
-  duration before the drawn state's time, so the state lies inside its own scene.
+  the recorded rows stood still in queues, against 31 % on CommonRoad). It lasts a duration drawn
+  uniformly in ``[min_seconds, max_seconds]`` and starts a uniform share of that duration before the
+  drawn state's time, so the state lies inside its own scene.
 * A scene records every vehicle state with ``start <= t < start + duration`` within ``radius_m`` of its
   centre. Each contiguous stretch of one vehicle inside one scene becomes its own trail
   ``"<id>@<scene>#<k>"`` (kind "object"); stretches shorter than 2 points are dropped. Scenes may
   overlap; a vehicle seen by two of them at once is then two trails, as two datasets' recordings of
   the same street would be.
 
-There are no ego trails: an infrastructure sensor has no vehicle of its own.
+There are no ego trails: an infrastructure sensor has no vehicle of its own. A sensor model's clutter
+(``false_track_rate_per_s``) is then counted per second of each recording's span, not per scene-second
+(``trailtr_pl.sim.sensors``); the default ``sensor_source`` (``ground_truth``) has none.
 """
 
 from __future__ import annotations
