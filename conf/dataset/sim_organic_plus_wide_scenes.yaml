@@ -9,11 +9,11 @@
 # (sim_seed 1). Augmented training draws each tile's town uniformly, so 4 of 12 tiles are scenes.
 # Measured (2026-12-24, docs/sim_to_real.md "Roadside scenes"): the scene towns' moving trails per lane-km
 # 47 against CommonRoad's 36.7 (KS 0.12), track duration 4.5 s against 5 s. experiment=quickstart on this
-# preset, three seeds against the quickstart towns of the same seeds: tile AP level (AV2 21.8 against
-# 22.8, CommonRoad 21.2 against 21.2, organic_5 45.4 against 45.9), AV2 map F1 higher for every seed
-# (+0.009 / +0.027 / +0.021) and above the tuned baseline's for all three, CommonRoad map F1 level
-# (0.705 both), USA_Lanker-1_1 not mended (45.4 against 42.2, baseline 73.9). Not the default: every
-# README figure was measured on sim_organic_plus_wide.
+# preset, four seeds against the quickstart towns of the same seeds: tile AP level (AV2 21.9 against
+# 22.8, CommonRoad 21.0 against 20.9, organic_5 45.3 against 46.0), AV2 map F1 higher for every seed
+# (+0.009 / +0.027 / +0.021 / +0.011) and above the tuned baseline's for three of four, CommonRoad map
+# F1 level (0.705 both), USA_Lanker-1_1 not mended (43.5 against 41.8, baseline 73.9). Not the default:
+# every README figure was measured on sim_organic_plus_wide.
 defaults:
   - sim_organic_plus_wide
   - _self_
