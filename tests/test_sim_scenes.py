@@ -84,6 +84,18 @@ def test_scenes_are_centred_on_moving_vehicles_and_contain_their_anchor() -> Non
     assert np.all(scenes["start"] <= t) and np.all(t <= scenes["start"] + scenes["duration"])
 
 
+def test_scenes_that_see_no_trail_are_skipped_and_an_empty_recording_keeps_the_columns() -> None:
+    # Scenes shorter than the 0.5 s step hold at most one state of a vehicle, which is no trail, so
+    # every scene sees nothing (a tiny town's scene anchored on a vehicle's last state did, and crashed).
+    vehicles = straight_traffic(2, duration_s=1.0, seed=0)
+    recorder = SceneRecorder(count=50, radius_m=1.0, min_seconds=0.1, max_seconds=0.2)
+    recorded = record_scenes(vehicles, recorder, seed=0)
+    assert recorded.empty
+    assert list(recorded.columns) == list(vehicles.columns)
+    assert recorded.dtypes.to_dict() == vehicles.dtypes.to_dict()
+    assert record_scenes(vehicles.iloc[:0], recorder).empty
+
+
 @pytest.mark.parametrize("kwargs, word", [({"count": 0}, "count"), ({"radius_m": 0.0}, "radius_m"),
                                           ({"min_seconds": 5.0, "max_seconds": 2.0}, "min_seconds")])
 def test_bad_recorder_settings_are_refused_by_name(kwargs, word) -> None:

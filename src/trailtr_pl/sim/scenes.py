@@ -90,9 +90,11 @@ def record_scenes(vehicles: pd.DataFrame, recorder: SceneRecorder, *, seed: int 
         rows = np.sort(by_time[lo:hi])  # back in (trail_id, t) order
         near = np.sum((xy[rows] - (scene.x, scene.y)) ** 2, axis=1) <= recorder.radius_m**2
         seen = split_visible_pieces(vehicles.iloc[rows].reset_index(drop=True), near)
+        if seen.empty:  # e.g. its anchor was a vehicle's last state and nobody else was near
+            continue
         parts = seen["trail_id"].str.rpartition("#")  # "<id>#<k>" -> "<id>@<scene>#<k>"
         seen["trail_id"] = parts[0] + f"@{k}#" + parts[2]
         seen["kind"] = "object"
         pieces.append(seen)
-    out = pd.concat(pieces, ignore_index=True)
+    out = pd.concat(pieces, ignore_index=True) if pieces else vehicles.iloc[:0]
     return sort_trails(out).astype(vehicles.dtypes.to_dict())
