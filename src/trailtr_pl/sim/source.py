@@ -101,18 +101,16 @@ class SimTownSource:
             recorded = record_fleet(sim.vehicles, num_egos=self.num_egos, sensor_range_m=self.sensor_range_m,
                                     ego_position_noise_m=self.ego_position_noise_m,
                                     ego_yaw_noise_rad=self.ego_yaw_noise_rad, seed=seeds["fleet"])
+            recorder = {"num_egos": self.num_egos, "sensor_range_m": self.sensor_range_m}
+            seen_by = ""
         else:
             recorded = record_scenes(sim.vehicles, self.scenes, seed=seeds["fleet"])
+            recorder = {"scenes": dataclasses.asdict(self.scenes)}
+            seen_by = f" by {self.scenes.count} roadside scenes"
         sensed = apply_sensor_model(recorded, self.sensor, seed=seeds["sensor"])
         seconds["fleet and sensor"] = time.perf_counter() - start
         self.log(f"[sim] {town.name}: fleet and sensor {seconds['fleet and sensor']:.1f} s, "
                  f"{len(sensed)} of {len(sim.vehicles)} vehicle states observed")
-        if self.scenes is None:
-            recorder = {"num_egos": self.num_egos, "sensor_range_m": self.sensor_range_m}
-            seen_by = ""
-        else:
-            recorder = {"scenes": dataclasses.asdict(self.scenes)}
-            seen_by = f" by {self.scenes.count} roadside scenes"
         meta = DatasetMeta(name=town.name, frame="local", lefthand=sim.lefthand, source=_source_label(),
                            description=f"SUMO simulation of town {town.name!r}, recording "
                                        f"{recording_name(town, self.seed)}{seen_by}, sensor "
