@@ -3,8 +3,12 @@
 # trained 6,400 steps, then twice 6,400 more from the previous stage's weights (`init_weights`) with a
 # fresh warm-up and cosine at half the quickstart's learning rate, then `real_report` on the shared real
 # samples and the short-recording validation town. About 3 h alone on 2 cores (50-75 min a stage).
-#   sweeps/window_19200.sh [SEED]     (the measured runs: seeds 1 and 0, their stages seeded S, S, S+1)
-# Stage folders: outputs/window_19200/s<SEED>/stage{1,2,3}; the report goes to outputs/real_report/runs/.
+#   sweeps/window_19200.sh [SEED] [DATASET]   (the measured runs: seeds 1 and 0, their stages seeded S, S, S+1)
+# DATASET (a conf/dataset preset) replaces the recipe's training towns, e.g. sim_organic_plus_wide_scenes.
+# Stage folders: outputs/window_19200/s<SEED>/stage{1,2,3}, or outputs/window_19200/<DATASET>_s<SEED>/...
+# with a DATASET; the report goes to outputs/real_report/runs/.
+# WINDOW_STAGES=N (1, 2 or 3; default 3) stops after stage N and reports on it: a long chain run over
+# several sittings, each measuring where it got to.
 # Resumable: a stage with metrics.json (train writes it at the end of a finished run) is skipped; a stage
 # with only checkpoints/last.ckpt was stopped part-way and resumes from it (`ckpt_path=last`: weights,
 # optimiser, schedule and step). The real samples come from real_report's paths.data_root
@@ -12,7 +16,19 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seed="${1:-1}"
-root="outputs/window_19200/s${seed}"
+dataset="${2:-}"
+last_stage="${WINDOW_STAGES:-3}"
+if [[ ! "${last_stage}" =~ ^[123]$ ]]; then
+  echo "[window_19200] WINDOW_STAGES must be 1, 2 or 3, got '${last_stage}'" >&2
+  exit 2
+fi
+declare -a data=()
+if [[ -n "${dataset}" ]]; then
+  data=(dataset="${dataset}")
+  root="outputs/window_19200/${dataset}_s${seed}"
+else
+  root="outputs/window_19200/s${seed}"
+fi
 # WINDOW_STAGE_OVERRIDES replaces the stage length, e.g. for a smoke run of the chain.
 steps="${WINDOW_STAGE_OVERRIDES:-trainer.max_epochs=32 trainer.check_val_every_n_epoch=16}"
 
@@ -32,18 +48,18 @@ run_stage() {  # stage folder, previous stage folder ("" for the first stage), d
     start=(ckpt_path=last)  # the stage's own weights and schedule; init_weights may not come with it
   fi
   # shellcheck disable=SC2086  # ${steps} is a list of overrides
-  python -m trailtr_pl.train experiment=quickstart_window ${steps} seed="${data_seed}" hydra.run.dir="${folder}" \
-    "${rate[@]}" "${start[@]}"
+  python -m trailtr_pl.train experiment=quickstart_window "${data[@]}" ${steps} seed="${data_seed}" \
+    hydra.run.dir="${folder}" "${rate[@]}" "${start[@]}"
 }
 
 run_stage "${root}/stage1" "" "${seed}"
-run_stage "${root}/stage2" "${root}/stage1" "${seed}"
-run_stage "${root}/stage3" "${root}/stage2" "$((seed + 1))"
+if (( last_stage >= 2 )); then run_stage "${root}/stage2" "${root}/stage1" "${seed}"; fi
+if (( last_stage >= 3 )); then run_stage "${root}/stage3" "${root}/stage2" "$((seed + 1))"; fi
 short_val=$(ls -dt outputs/cache/sim_organic_short-val-* 2>/dev/null | head -1 || true)  # the newest cache of that split; none yet: empty
 if [[ -z "${short_val}" ]]; then
   python -m trailtr_pl.prepare dataset=sim_organic_short
   short_val=$(ls -dt outputs/cache/sim_organic_short-val-* | head -1)
 fi
-python -m trailtr_pl.real_report ckpt="${root}/stage3/checkpoints/last.ckpt" \
+python -m trailtr_pl.real_report ckpt="${root}/stage${last_stage}/checkpoints/last.ckpt" \
   "datasets=[av2,commonroad,${short_val}]"
-echo "checkpoints in ${root}/stage{1,2,3}/checkpoints"
+echo "checkpoints in ${root}/stage1..${last_stage}/checkpoints"

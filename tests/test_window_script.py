@@ -29,15 +29,22 @@ esac
 pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="the script is a bash script")
 
 
-def _run(repo: Path, *, stop_in: str | None = None) -> tuple[int, list[str]]:
+def _run(
+    repo: Path, *args: str, stop_in: str | None = None, stages: str | None = None
+) -> tuple[int, list[str], str]:
+    """Run the script with ``args`` (default: seed 0); return its exit code, the python calls and stderr."""
     calls = repo / "calls.txt"
     calls.unlink(missing_ok=True)
     env = {**os.environ, "PATH": f"{repo / 'bin'}{os.pathsep}{os.environ['PATH']}", "CALLS": str(calls)}
-    env.pop("WINDOW_STAGE_OVERRIDES", None)
+    for name in ("WINDOW_STAGE_OVERRIDES", "WINDOW_STAGES"):
+        env.pop(name, None)
     if stop_in:
         env["STOP_IN"] = stop_in
-    done = subprocess.run(["bash", str(repo / "sweeps" / SCRIPT.name), "0"], env=env, capture_output=True, text=True)
-    return done.returncode, calls.read_text().splitlines() if calls.exists() else []
+    if stages is not None:
+        env["WINDOW_STAGES"] = stages
+    command = ["bash", str(repo / "sweeps" / SCRIPT.name), *(args or ("0",))]
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
+    return done.returncode, calls.read_text().splitlines() if calls.exists() else [], done.stderr
 
 
 @pytest.fixture
@@ -53,7 +60,7 @@ def repo(tmp_path: Path) -> Path:
 def test_stages_chain_resume_and_report(repo: Path) -> None:
     root = "outputs/window_19200/s0"
     length = "trainer.max_epochs=32 trainer.check_val_every_n_epoch=16"
-    code, calls = _run(repo, stop_in="stage2")  # the second stage is stopped part-way
+    code, calls, _ = _run(repo, stop_in="stage2")  # the second stage is stopped part-way
     assert code == 3
     assert calls == [
         f"-m trailtr_pl.train experiment=quickstart_window {length} seed=0 hydra.run.dir={root}/stage1",
@@ -61,7 +68,7 @@ def test_stages_chain_resume_and_report(repo: Path) -> None:
         f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage1/checkpoints/last.ckpt",
     ]
 
-    code, calls = _run(repo)  # run again: stage 1 is skipped, stage 2 resumes, stage 3 starts from it
+    code, calls, _ = _run(repo)  # run again: stage 1 is skipped, stage 2 resumes, stage 3 starts from it
     assert code == 0
     assert calls == [
         f"-m trailtr_pl.train experiment=quickstart_window {length} seed=0 hydra.run.dir={root}/stage2 "
@@ -73,5 +80,36 @@ def test_stages_chain_resume_and_report(repo: Path) -> None:
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
     ]
 
-    code, calls = _run(repo)  # everything finished and cached: only the report
+    code, calls, _ = _run(repo)  # everything finished and cached: only the report
     assert code == 0 and len(calls) == 1 and calls[0].startswith("-m trailtr_pl.real_report")
+
+
+def test_dataset_argument_and_last_stage(repo: Path) -> None:
+    root = "outputs/window_19200/sim_organic_plus_wide_scenes_s1"
+    length = "trainer.max_epochs=32 trainer.check_val_every_n_epoch=16"
+    code, calls, _ = _run(repo, "1", "sim_organic_plus_wide_scenes", stages="1")
+    assert code == 0
+    assert calls == [
+        f"-m trailtr_pl.train experiment=quickstart_window dataset=sim_organic_plus_wide_scenes {length} seed=1 "
+        f"hydra.run.dir={root}/stage1",
+        "-m trailtr_pl.prepare dataset=sim_organic_short",
+        f"-m trailtr_pl.real_report ckpt={root}/stage1/checkpoints/last.ckpt "
+        "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
+    ]
+
+    code, calls, _ = _run(repo, "1", "sim_organic_plus_wide_scenes", stages="2")  # the next sitting: one stage on
+    assert code == 0
+    assert calls == [
+        f"-m trailtr_pl.train experiment=quickstart_window dataset=sim_organic_plus_wide_scenes {length} seed=1 "
+        f"hydra.run.dir={root}/stage2 module.lr=5.0e-4 module.warmup_steps=50 "
+        f"init_weights={root}/stage1/checkpoints/last.ckpt",
+        f"-m trailtr_pl.real_report ckpt={root}/stage2/checkpoints/last.ckpt "
+        "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
+    ]
+
+
+@pytest.mark.parametrize("stages", ["0", "4", "two"])
+def test_refuses_a_stage_count_it_cannot_run(repo: Path, stages: str) -> None:
+    code, calls, stderr = _run(repo, stages=stages)
+    assert code == 2 and calls == []
+    assert "WINDOW_STAGES" in stderr and repr(stages).replace('"', "'") in stderr
