@@ -55,10 +55,17 @@ run_stage() {  # stage folder, previous stage folder ("" for the first stage), d
 run_stage "${root}/stage1" "" "${seed}"
 if (( last_stage >= 2 )); then run_stage "${root}/stage2" "${root}/stage1" "${seed}"; fi
 if (( last_stage >= 3 )); then run_stage "${root}/stage3" "${root}/stage2" "$((seed + 1))"; fi
-short_val=$(ls -dt outputs/cache/sim_organic_short-val-* 2>/dev/null | head -1 || true)  # the newest cache of that split; none yet: empty
+# The short-recording validation town's cache folder as prepare names it for the preset's own settings
+# (not the newest sim_organic_short-val-* folder: a run with other window lengths leaves its own). A
+# first build prints "built in"; the second pass, a cache hit, names the folder.
+short_val_cache() {
+  python -m trailtr_pl.prepare dataset=sim_organic_short | sed -n 's|^\[prepare\] sim_organic_short/val: using cache ||p'
+}
+short_val=$(short_val_cache)
+if [[ -z "${short_val}" ]]; then short_val=$(short_val_cache); fi
 if [[ -z "${short_val}" ]]; then
-  python -m trailtr_pl.prepare dataset=sim_organic_short
-  short_val=$(ls -dt outputs/cache/sim_organic_short-val-* | head -1)
+  echo "[window_19200] prepare dataset=sim_organic_short did not name its val cache folder" >&2
+  exit 1
 fi
 python -m trailtr_pl.real_report ckpt="${root}/stage${last_stage}/checkpoints/last.ckpt" \
   "datasets=[av2,commonroad,${short_val}]"

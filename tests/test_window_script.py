@@ -13,7 +13,8 @@ import pytest
 SCRIPT = Path(__file__).resolve().parents[1] / "sweeps" / "window_19200.sh"
 
 # A finished train run leaves checkpoints/last.ckpt and metrics.json; one stopped part-way (STOP_IN names
-# its folder) only last.ckpt, and fails. prepare leaves the cache folder real_report then reads.
+# its folder) only last.ckpt, and fails. prepare leaves the cache folder real_report then reads and names
+# it as the real one does.
 STUB = r"""#!/usr/bin/env bash
 echo "$*" >> "$CALLS"
 case "$2" in
@@ -22,7 +23,15 @@ case "$2" in
     mkdir -p "$folder/checkpoints" && touch "$folder/checkpoints/last.ckpt"
     if [[ -n "${STOP_IN:-}" && "$folder" == *"$STOP_IN" ]]; then exit 3; fi
     touch "$folder/metrics.json";;
-  trailtr_pl.prepare) mkdir -p outputs/cache/sim_organic_short-val-0123456789;;
+  trailtr_pl.prepare)  # the first call builds, later ones find the cache (and a newer cache of other settings)
+    folder=outputs/cache/sim_organic_short-val-0123456789
+    if [[ -d "$folder" ]]; then
+      echo "[prepare] sim_organic_short/val: using cache $folder"
+      mkdir -p outputs/cache/sim_organic_short-val-fffffffff0
+    else
+      echo "[prepare] sim_organic_short/val: building trailtr_pl.sim.SimTownSource"
+      mkdir -p "$folder" && echo "  built in 1.0 s -> $folder"
+    fi;;
 esac
 """
 
@@ -75,13 +84,18 @@ def test_stages_chain_resume_and_report(repo: Path) -> None:
         f"module.lr=5.0e-4 module.warmup_steps=50 ckpt_path=last",
         f"-m trailtr_pl.train experiment=quickstart_window {length} seed=1 hydra.run.dir={root}/stage3 "
         f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage2/checkpoints/last.ckpt",
+        "-m trailtr_pl.prepare dataset=sim_organic_short",  # built: a second call names the cache
         "-m trailtr_pl.prepare dataset=sim_organic_short",
         f"-m trailtr_pl.real_report ckpt={root}/stage3/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
     ]
 
-    code, calls, _ = _run(repo)  # everything finished and cached: only the report
-    assert code == 0 and len(calls) == 1 and calls[0].startswith("-m trailtr_pl.real_report")
+    code, calls, _ = _run(repo)  # everything finished and cached: the cache lookup and the report
+    assert code == 0 and calls == [
+        "-m trailtr_pl.prepare dataset=sim_organic_short",
+        f"-m trailtr_pl.real_report ckpt={root}/stage3/checkpoints/last.ckpt "
+        "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",  # not the newer fff... one
+    ]
 
 
 def test_dataset_argument_and_last_stage(repo: Path) -> None:
@@ -93,6 +107,7 @@ def test_dataset_argument_and_last_stage(repo: Path) -> None:
         f"-m trailtr_pl.train experiment=quickstart_window dataset=sim_organic_plus_wide_scenes {length} seed=1 "
         f"hydra.run.dir={root}/stage1",
         "-m trailtr_pl.prepare dataset=sim_organic_short",
+        "-m trailtr_pl.prepare dataset=sim_organic_short",
         f"-m trailtr_pl.real_report ckpt={root}/stage1/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
     ]
@@ -103,6 +118,7 @@ def test_dataset_argument_and_last_stage(repo: Path) -> None:
         f"-m trailtr_pl.train experiment=quickstart_window dataset=sim_organic_plus_wide_scenes {length} seed=1 "
         f"hydra.run.dir={root}/stage2 module.lr=5.0e-4 module.warmup_steps=50 "
         f"init_weights={root}/stage1/checkpoints/last.ckpt",
+        "-m trailtr_pl.prepare dataset=sim_organic_short",
         f"-m trailtr_pl.real_report ckpt={root}/stage2/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
     ]
@@ -113,3 +129,10 @@ def test_refuses_a_stage_count_it_cannot_run(repo: Path, stages: str) -> None:
     code, calls, stderr = _run(repo, stages=stages)
     assert code == 2 and calls == []
     assert "WINDOW_STAGES" in stderr and repr(stages).replace('"', "'") in stderr
+
+
+def test_fails_when_prepare_names_no_cache(repo: Path) -> None:
+    (repo / "bin" / "python").write_text(STUB.replace('echo "[prepare]', 'echo "[other]'))
+    code, calls, stderr = _run(repo)
+    assert code == 1 and "did not name its val cache folder" in stderr
+    assert not any("real_report" in call for call in calls)
