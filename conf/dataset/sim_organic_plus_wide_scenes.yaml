@@ -12,8 +12,12 @@
 # preset, four seeds against the quickstart towns of the same seeds: tile AP level (AV2 21.9 against
 # 22.8, CommonRoad 21.0 against 20.9, organic_5 45.3 against 46.0), AV2 map F1 higher for every seed
 # (+0.009 / +0.027 / +0.021 / +0.011) and above the tuned baseline's for three of four, CommonRoad map
-# F1 level (0.705 both), USA_Lanker-1_1 not mended (43.5 against 41.8, baseline 73.9). Not the default:
-# every README figure was measured on sim_organic_plus_wide.
+# F1 level (0.705 both), USA_Lanker-1_1 not mended (43.5 against 41.8, baseline 73.9). On the long
+# schedule (2026-12-24, `sweeps/window_19200.sh 1 sim_organic_plus_wide_scenes`, seed 1): level with the
+# plain towns at 6,400 steps, and at 12,800 steps AV2 28.0 AP (map F1 0.594) and CommonRoad 31.7 (0.731)
+# against 27.8 (0.582) and 29.5 (0.726), the first checkpoint above the tuned baseline on all four real
+# figures; organic_5 51.9 against 53.7. Not the default: one seed, and every README figure of the
+# quickstart, the learning curve and the paper tables was measured on sim_organic_plus_wide.
 defaults:
   - sim_organic_plus_wide
   - _self_
