@@ -16,8 +16,10 @@
 # schedule (2026-12-24, `sweeps/window_19200.sh 1 sim_organic_plus_wide_scenes`, seed 1): level with the
 # plain towns at 6,400 steps, and at 12,800 steps AV2 28.0 AP (map F1 0.594) and CommonRoad 31.7 (0.731)
 # against 27.8 (0.582) and 29.5 (0.726), the first checkpoint above the tuned baseline on all four real
-# figures; organic_5 51.9 against 53.7. Not the default: one seed, and every README figure of the
-# quickstart, the learning curve and the paper tables was measured on sim_organic_plus_wide.
+# figures; organic_5 51.9 against 53.7. At 19,200 steps (third stage) it fell back on the real samples
+# (AV2 25.8, map F1 0.581; CommonRoad 29.8, 0.733; plain towns 28.5 / 32.9) as organic_5 rose to 54.2.
+# Not the default: one seed, and every README figure of the quickstart, the learning curve and the
+# paper tables was measured on sim_organic_plus_wide.
 defaults:
   - sim_organic_plus_wide
   - _self_
