@@ -9,6 +9,8 @@
 # with a DATASET; the report goes to outputs/real_report/runs/.
 # WINDOW_STAGES=N (1, 2 or 3; default 3) stops after stage N and reports on it: a long chain run over
 # several sittings, each measuring where it got to.
+# WINDOW_EXPERIMENT=NAME trains another experiment on the same schedule (default quickstart_window), e.g.
+# quickstart_coverage; its stage folders are outputs/window_19200/NAME_[DATASET_]s<SEED>/.
 # Resumable: a stage with metrics.json (train writes it at the end of a finished run) is skipped; a stage
 # with only checkpoints/last.ckpt was stopped part-way and resumes from it (`ckpt_path=last`: weights,
 # optimiser, schedule and step). The real samples come from real_report's paths.data_root
@@ -18,17 +20,23 @@ cd "$(dirname "$0")/.."
 seed="${1:-1}"
 dataset="${2:-}"
 last_stage="${WINDOW_STAGES:-3}"
+experiment="${WINDOW_EXPERIMENT:-quickstart_window}"
 if [[ ! "${last_stage}" =~ ^[123]$ ]]; then
   echo "[window_19200] WINDOW_STAGES must be 1, 2 or 3, got '${last_stage}'" >&2
   exit 2
 fi
+if [[ ! -f "conf/experiment/${experiment}.yaml" ]]; then
+  echo "[window_19200] WINDOW_EXPERIMENT: no conf/experiment/${experiment}.yaml" >&2
+  exit 2
+fi
 declare -a data=()
+tag=""
+if [[ "${experiment}" != quickstart_window ]]; then tag="${experiment}_"; fi
 if [[ -n "${dataset}" ]]; then
   data=(dataset="${dataset}")
-  root="outputs/window_19200/${dataset}_s${seed}"
-else
-  root="outputs/window_19200/s${seed}"
+  tag="${tag}${dataset}_"
 fi
+root="outputs/window_19200/${tag}s${seed}"
 # WINDOW_STAGE_OVERRIDES replaces the stage length, e.g. for a smoke run of the chain.
 steps="${WINDOW_STAGE_OVERRIDES:-trainer.max_epochs=32 trainer.check_val_every_n_epoch=16}"
 
@@ -48,7 +56,7 @@ run_stage() {  # stage folder, previous stage folder ("" for the first stage), d
     start=(ckpt_path=last)  # the stage's own weights and schedule; init_weights may not come with it
   fi
   # shellcheck disable=SC2086  # ${steps} is a list of overrides
-  python -m trailtr_pl.train experiment=quickstart_window "${data[@]}" ${steps} seed="${data_seed}" \
+  python -m trailtr_pl.train experiment="${experiment}" "${data[@]}" ${steps} seed="${data_seed}" \
     hydra.run.dir="${folder}" "${rate[@]}" "${start[@]}"
 }
 

@@ -286,6 +286,21 @@ def test_datamodule_takes_the_switches_and_validates_them(tmp_path):
         TrailRandomisation(position_jitter_m=(0.3, 0.1))
 
 
+def test_quickstart_coverage_is_the_window_recipe_with_trail_randomisation_on_the_rate_towns(compose_cfg):
+    from trailtr_pl.config import build_datamodule, grid_from_config
+
+    cfg = compose_cfg(["experiment=quickstart_coverage"])
+    window = compose_cfg(["experiment=quickstart_window"])
+    assert cfg.dataset.name == "sim_organic_plus_wide_scenes_rates"
+    dm, window_dm = (build_datamodule(c, grid_from_config(c)) for c in (cfg, window))
+    # The window recipe's sampling of tiles, with the quickstart's keep fraction, not quickstart_dr's sparse one.
+    assert dm.recording_window == window_dm.recording_window and dm.recording_window.probability == 0.5
+    assert (dm.keep_fraction, dm.keep_fraction_scale) == ((0.3, 1.0), "uniform")
+    # quickstart_dr's ranges except the two measured on the 10 Hz towns.
+    assert dm.trail_randomisation == replace(DR, position_jitter_m=(0.0, 0.1), lateral_offset_std_m=0.9)
+    assert cfg.trainer.max_epochs == window.trainer.max_epochs and cfg.module == window.module
+
+
 def test_quickstart_dr_turns_the_switches_on(compose_cfg):
     from trailtr_pl.config import build_datamodule, grid_from_config
 

@@ -19,7 +19,8 @@ PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original
            "sim_organic_wide", "sim_osm", "sim_osm_original")
 # Composed too, but their training split combines sources (tested on its own below).
 COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_plus_wide_centred",
-            "sim_organic_plus_wide_scenes", "sim_organic_short", "sim_organic_plus_wide_short")
+            "sim_organic_plus_wide_scenes", "sim_organic_plus_wide_scenes_rates", "sim_organic_short",
+            "sim_organic_plus_wide_short")
 
 
 @pytest.fixture(scope="module")
@@ -179,6 +180,25 @@ def test_scenes_preset_adds_four_scene_towns_to_the_plus_wide_towns(presets):
     assert {t.sim_seed for t in added.towns} == {1}
     for split in ("val", "test"):
         assert presets["sim_organic_plus_wide_scenes"]["splits"][split] == presets["sim_organic"]["splits"][split]
+
+
+def test_scenes_rates_preset_is_the_scenes_preset_at_real_sensor_rates(presets):
+    scenes, both = presets["sim_organic_plus_wide_scenes"], presets["sim_organic_plus_wide_scenes_rates"]
+    rates = presets["sim_organic_plus_wide_rates"]
+    train = both["splits"]["train"]["sources"]
+    assert set(train) == {"town", "wide", "scenes"}
+    for part in ("town", "wide"):  # the fleet towns exactly as the rates preset records them
+        assert train[part] == rates["splits"]["train"]["sources"][part]
+    built = sources(both)["train"].sources["scenes"]
+    plain = sources(scenes)["train"].sources["scenes"]
+    # The same scene towns and recorder, only the simulation step differs: 10 and 5 Hz, as NGSIM and inD record.
+    assert built.scenes == plain.scenes
+    assert [(t.name, t.network, t.network_seed, t.sim_seed, t.demand) for t in built.towns] == \
+        [(t.name, t.network, t.network_seed, t.sim_seed, t.demand) for t in plain.towns]
+    assert sorted(t.simulation.step_s for t in built.towns) == [0.1, 0.1, 0.2, 0.2]
+    assert {t.simulation.step_s for t in plain.towns} == {0.5}
+    for split in ("val", "test"):
+        assert both["splits"][split] == presets["sim_organic"]["splits"][split]
 
 
 def test_mixed_preset_splits_are_disjoint(presets):

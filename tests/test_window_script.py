@@ -39,14 +39,16 @@ pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="the script
 
 
 def _run(
-    repo: Path, *args: str, stop_in: str | None = None, stages: str | None = None
+    repo: Path, *args: str, stop_in: str | None = None, stages: str | None = None, experiment: str | None = None
 ) -> tuple[int, list[str], str]:
     """Run the script with ``args`` (default: seed 0); return its exit code, the python calls and stderr."""
     calls = repo / "calls.txt"
     calls.unlink(missing_ok=True)
     env = {**os.environ, "PATH": f"{repo / 'bin'}{os.pathsep}{os.environ['PATH']}", "CALLS": str(calls)}
-    for name in ("WINDOW_STAGE_OVERRIDES", "WINDOW_STAGES"):
+    for name in ("WINDOW_STAGE_OVERRIDES", "WINDOW_STAGES", "WINDOW_EXPERIMENT"):
         env.pop(name, None)
+    if experiment is not None:
+        env["WINDOW_EXPERIMENT"] = experiment
     if stop_in:
         env["STOP_IN"] = stop_in
     if stages is not None:
@@ -63,6 +65,9 @@ def repo(tmp_path: Path) -> Path:
     (tmp_path / "bin").mkdir()
     (tmp_path / "bin" / "python").write_text(STUB)
     (tmp_path / "bin" / "python").chmod(0o755)
+    (tmp_path / "conf" / "experiment").mkdir(parents=True)  # the script checks that the experiment exists
+    for name in ("quickstart_window", "quickstart_coverage"):
+        (tmp_path / "conf" / "experiment" / f"{name}.yaml").write_text("# @package _global_\n")
     return tmp_path
 
 
@@ -136,3 +141,23 @@ def test_fails_when_prepare_names_no_cache(repo: Path) -> None:
     code, calls, stderr = _run(repo)
     assert code == 1 and "did not name its val cache folder" in stderr
     assert not any("real_report" in call for call in calls)
+
+
+def test_experiment_variable_trains_another_recipe_in_its_own_folders(repo: Path) -> None:
+    length = "trainer.max_epochs=32 trainer.check_val_every_n_epoch=16"
+    code, calls, _ = _run(repo, "1", stages="1", experiment="quickstart_coverage")
+    root = "outputs/window_19200/quickstart_coverage_s1"
+    assert code == 0
+    assert calls[0] == f"-m trailtr_pl.train experiment=quickstart_coverage {length} seed=1 hydra.run.dir={root}/stage1"
+    assert calls[-1].startswith(f"-m trailtr_pl.real_report ckpt={root}/stage1/checkpoints/last.ckpt ")
+
+    code, calls, _ = _run(repo, "1", "sim_organic", stages="1", experiment="quickstart_coverage")
+    assert code == 0 and calls[0] == (
+        f"-m trailtr_pl.train experiment=quickstart_coverage dataset=sim_organic {length} seed=1 "
+        "hydra.run.dir=outputs/window_19200/quickstart_coverage_sim_organic_s1/stage1")
+
+
+def test_refuses_an_experiment_that_does_not_exist(repo: Path) -> None:
+    code, calls, stderr = _run(repo, experiment="quickstart_windw")
+    assert code == 2 and calls == []
+    assert "WINDOW_EXPERIMENT" in stderr and "conf/experiment/quickstart_windw.yaml" in stderr
