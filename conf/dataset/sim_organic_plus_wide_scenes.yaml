@@ -18,6 +18,8 @@
 # against 27.8 (0.582) and 29.5 (0.726), the first checkpoint above the tuned baseline on all four real
 # figures; organic_5 51.9 against 53.7. At 19,200 steps (third stage) it fell back on the real samples
 # (AV2 25.8, map F1 0.581; CommonRoad 29.8, 0.733; plain towns 28.5 / 32.9) as organic_5 rose to 54.2.
+# Seed 0 at 12,800 steps: AV2 25.3 (0.597), CommonRoad 28.8 (0.722): both seeds' maps above the tuned
+# baseline's on both samples (0.588 / 0.712), CommonRoad tile AP +10.9 and +8.0 over it.
 # Not the default: one seed, and every README figure of the quickstart, the learning curve and the
 # paper tables was measured on sim_organic_plus_wide.
 defaults:
