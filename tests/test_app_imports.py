@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "trailtr_pl"
 
 # The entry modules (``python -m trailtr_pl.<app>``); ``bench`` is the package of benchmarks.
 APPS = ("train", "evaluate", "predict", "evaluate_map", "prepare", "summarize", "real_report", "trail_stats",
-        "show_tiles", "tune_rule_based", "gt_summary", "bench")
+        "show_tiles", "tune_rule_based", "gt_summary", "average_checkpoints", "bench")
 
 
 def _module_name(path: Path) -> str:
