@@ -10,29 +10,23 @@ from pathlib import Path
 import pytest
 import torch
 
-from hydra_overrides import SMALL_TILE
+from test_evaluate import checkpoint  # noqa: F401  (the tiny trained checkpoint fixture)
 from trailtr_pl.average_checkpoints import average_checkpoints, average_state_dicts
 from trailtr_pl.checkpoint import load_checkpoint, load_trained
 from trailtr_pl.errors import CheckpointError
 
 
 @pytest.fixture()
-def trained(compose_cfg, tiny_town) -> Path:
-    from trailtr_pl.train import train
-
-    cfg = compose_cfg(["model=trailtr_small", "model.net.num_layers=1", "dataset=folder", f"dataset.path={tiny_town}",
-                       "trainer.accelerator=cpu", "logger=none", "bins=4", "++trainer.max_steps=1",
-                       "trainer.max_epochs=1", "++trainer.limit_val_batches=1", *SMALL_TILE])
-    train(cfg)
-    return Path(cfg.paths.output_dir) / "checkpoints" / "last.ckpt"
+def trained(checkpoint) -> Path:  # noqa: F811  (test_evaluate's tiny trained checkpoint)
+    return checkpoint
 
 
 def _shifted_copy(path: Path, out: Path, shift: float) -> Path:
     """``path`` with every floating weight plus ``shift`` (and another step counter)."""
-    checkpoint = load_checkpoint(path)
-    checkpoint["state_dict"] = {k: (v + shift if v.is_floating_point() else v + 7)
-                                for k, v in checkpoint["state_dict"].items()}
-    torch.save(checkpoint, out)
+    saved = load_checkpoint(path)
+    saved["state_dict"] = {k: (v + shift if v.is_floating_point() else v + 7)
+                                for k, v in saved["state_dict"].items()}
+    torch.save(saved, out)
     return out
 
 
@@ -77,12 +71,12 @@ def test_mismatched_states_name_the_input_and_key(change, message):
 def test_the_averaged_checkpoint_loads_and_runs_the_mean_network(trained, tmp_path):
     other = _shifted_copy(trained, tmp_path / "shifted.ckpt", 2.0)
     out = average_checkpoints([trained, other], tmp_path / "avg" / "mean.ckpt")
-    checkpoint = load_checkpoint(out)
-    assert checkpoint["trailtr_averaged_from"] == [str(trained), str(other)]
-    assert "optimizer_states" not in checkpoint and "lr_schedulers" not in checkpoint
-    assert checkpoint["trailtr_config"] == load_checkpoint(trained)["trailtr_config"]
+    saved = load_checkpoint(out)
+    assert saved["trailtr_averaged_from"] == [str(trained), str(other)]
+    assert "optimizer_states" not in saved and "lr_schedulers" not in saved
+    assert saved["trailtr_config"] == load_checkpoint(trained)["trailtr_config"]
     base = load_checkpoint(trained)["state_dict"]
-    for key, value in checkpoint["state_dict"].items():
+    for key, value in saved["state_dict"].items():
         if value.is_floating_point():
             torch.testing.assert_close(value, base[key] + 1.0)
         else:
@@ -101,10 +95,10 @@ def test_the_averaged_checkpoint_loads_and_runs_the_mean_network(trained, tmp_pa
 
 
 def test_checkpoints_of_another_network_are_refused(trained, tmp_path):
-    checkpoint = load_checkpoint(trained)
-    checkpoint["trailtr_config"]["model"]["net"]["num_layers"] = 2
+    saved = load_checkpoint(trained)
+    saved["trailtr_config"]["model"]["net"]["num_layers"] = 2
     other = tmp_path / "two_layers.ckpt"
-    torch.save(checkpoint, other)
+    torch.save(saved, other)
     with pytest.raises(CheckpointError, match=rf"{other}: model\.net\.num_layers=2, .* has 1"):
         average_checkpoints([trained, other], tmp_path / "mean.ckpt")
     assert not (tmp_path / "mean.ckpt").exists()
