@@ -20,7 +20,7 @@ PRESETS = ("sim_grid", "sim_grid_original", "sim_organic", "sim_organic_original
 # Composed too, but their training split combines sources (tested on its own below).
 COMBINED = ("sim_mixed", "sim_organic_plus_wide", "sim_organic_plus_wide_rates", "sim_organic_plus_wide_centred",
             "sim_organic_plus_wide_scenes", "sim_organic_plus_wide_scenes_rates", "sim_organic_short",
-            "sim_organic_plus_wide_short")
+            "sim_organic_plus_wide_short", "sim_coverage")
 
 
 @pytest.fixture(scope="module")
@@ -199,6 +199,26 @@ def test_scenes_rates_preset_is_the_scenes_preset_at_real_sensor_rates(presets):
     assert {t.simulation.step_s for t in plain.towns} == {0.5}
     for split in ("val", "test"):
         assert both["splits"][split] == presets["sim_organic"]["splits"][split]
+
+
+def test_coverage_preset_adds_two_motorway_scene_towns(presets):
+    rates, coverage = presets["sim_organic_plus_wide_scenes_rates"], presets["sim_coverage"]
+    train = coverage["splits"]["train"]["sources"]
+    assert set(train) == {"town", "wide", "scenes", "motorway_scenes"}
+    for part in ("town", "wide", "scenes"):  # the rates preset's twelve towns unchanged
+        assert train[part] == rates["splits"]["train"]["sources"][part]
+    motorway = sources(coverage)["train"].sources["motorway_scenes"]
+    assert motorway.scenes == sources(rates)["train"].sources["scenes"].scenes
+    towns = {t.name: t for t in motorway.towns}
+    assert set(towns) == {"bremen_highway_scenes", "a10kw_scenes"}
+    assert towns["bremen_highway_scenes"].network.name == "bremen_highway"
+    assert towns["bremen_highway_scenes"].network.speed_factor == 0.6
+    assert towns["a10kw_scenes"].network.speed_factor == 1.0
+    assert sorted(t.simulation.step_s for t in towns.values()) == [0.1, 0.2]
+    assert {t.demand.period_s for t in towns.values()} == {1.0}
+    # Real street layouts that no validation or test town uses; evaluation stays on the generated towns.
+    for split in ("val", "test"):
+        assert coverage["splits"][split] == presets["sim_organic"]["splits"][split]
 
 
 def test_mixed_preset_splits_are_disjoint(presets):

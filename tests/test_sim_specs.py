@@ -36,6 +36,9 @@ def test_unknown_keys_and_kinds_are_named():
         network_from_dict({"kind": "grid", "arms": 3})
     with pytest.raises(ValueError, match="crop"):
         network_from_dict({"kind": "osm", "name": "berlin", "crop": [10, 0, 5, 20]})
+    for bad in (0, -0.5, "fast", float("inf")):
+        with pytest.raises(ValueError, match=rf"town 'a': network: speed_factor must be a positive number, got {bad!r}"):
+            town_from_dict({"name": "a", "network": {"kind": "osm", "name": "bremen_highway", "speed_factor": bad}})
 
 
 def test_unknown_osm_name_lists_the_available_ones():
@@ -89,7 +92,8 @@ def test_network_projection_tells_synthetic_networks(tmp_path):
 
 def test_network_specs_parse_crop_and_random_options():
     osm = network_from_dict({"kind": "osm", "name": "berlin", "crop": [1, 2, 3, 4]})
-    assert osm == OsmNetwork(name="berlin", crop=(1.0, 2.0, 3.0, 4.0))
+    assert osm == OsmNetwork(name="berlin", crop=(1.0, 2.0, 3.0, 4.0)) and osm.speed_factor == 1.0
+    assert network_from_dict({"kind": "osm", "name": "bremen_highway", "speed_factor": "0.6"}).speed_factor == 0.6
     rand = network_from_dict({"kind": "random", "iterations": 20})
     assert isinstance(rand, RandomNetwork) and "--rand.iterations" in rand.netgenerate_args()
     assert rand.road_types == "town" and network_from_dict({"kind": "random", "road_types": "wide"}).road_types == "wide"

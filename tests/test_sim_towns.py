@@ -206,6 +206,23 @@ def test_osm_town_keeps_passenger_roads_and_dead_end_turnarounds_only(tmp_path):
     assert share_on_matching_lanes(folder) >= 0.9
 
 
+def test_osm_speed_factor_scales_every_speed_limit(tmp_path):
+    import sumolib
+
+    from trailtr_pl.sim.networks import OsmNetwork
+
+    speeds = {}
+    for factor in (1.0, 0.6):
+        net_file = build_network(OsmNetwork(name="ingolstadt", speed_factor=factor), lefthand=False, seed=0,
+                                 out_file=tmp_path / f"in_{factor:g}.net.xml", what="test")
+        net = sumolib.net.readNet(str(net_file))
+        speeds[factor] = {edge.getID(): edge.getSpeed() for edge in net.getEdges()}
+    assert speeds[1.0].keys() == speeds[0.6].keys() and len(speeds[1.0]) > 10
+    assert max(speeds[1.0].values()) > 10.0  # the area's arterials, not a network of walking speeds
+    for edge, limit in speeds[1.0].items():
+        assert speeds[0.6][edge] == pytest.approx(0.6 * limit, abs=0.01), edge
+
+
 @pytest.mark.slow
 def test_bremen_highway_town_builds_with_trails_on_its_lanes(tmp_path):
     # The motorway network (slip roads, no side streets): trips must still find their way through it.

@@ -101,11 +101,14 @@ class OsmNetwork:
     ``crop`` is ``(xmin, ymin, xmax, ymax)`` in the source network's local frame (metres). netconvert
     keeps every edge that reaches into it, so lanes may stick out by about an edge length: crops meant
     to be disjoint need a gap of a few hundred metres. Only the largest connected part is kept.
+    ``speed_factor`` multiplies every edge's speed limit (netconvert ``--speed.factor``): the German
+    motorways of ``bremen_highway`` are signed 120 and 160 km/h, faster than any recorded sample.
     """
 
     kind: ClassVar[str] = "osm"
     name: str = "berlin"
     crop: tuple[float, float, float, float] | None = None
+    speed_factor: float = 1.0
 
 
 NetworkSpec = GridNetwork | SpiderNetwork | RandomNetwork | OsmNetwork
@@ -131,6 +134,14 @@ def network_from_dict(spec: dict[str, Any], *, where: str = "network") -> Networ
     if kind == "osm" and spec.get("name", OsmNetwork.name) not in OSM_AREAS:
         raise ValueError(f"{where}: unknown OSM network {spec.get('name')!r}; "
                          f"available: {', '.join(available_osm_networks())}")
+    if "speed_factor" in spec:
+        try:
+            factor = float(spec["speed_factor"])
+        except (TypeError, ValueError):
+            factor = float("nan")
+        if not 0 < factor < float("inf"):
+            raise ValueError(f"{where}: speed_factor must be a positive number, got {spec['speed_factor']!r}")
+        spec["speed_factor"] = factor
     network = cls(**spec)
     road_types = getattr(network, "road_types", "town")
     if road_types not in ROAD_TYPE_FILES:
@@ -153,7 +164,8 @@ def build_network(network: NetworkSpec, *, out_file: Path, lefthand: bool, seed:
     if lefthand:
         common.append("--lefthand")
     if isinstance(network, OsmNetwork):
-        return build_osm_network(network.name, crop=network.crop, out_file=out_file, common_args=common, what=what)
+        return build_osm_network(network.name, crop=network.crop, speed_factor=network.speed_factor,
+                                 out_file=out_file, common_args=common, what=what)
     tls = {"guess": ["--tls.guess"], "all": ["--default.junctions.type", "traffic_light"], "none": []}
     types = ",".join(str(path) for path in lane_types_files(getattr(network, "road_types", "town")))
     args = network.netgenerate_args() + ["--type-files", types, "--random-type"]

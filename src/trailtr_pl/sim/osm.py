@@ -80,13 +80,16 @@ def osm_network_path(name: str) -> Path:
 
 
 def build_osm_network(name: str, *, crop: tuple[float, float, float, float] | None, out_file: Path,
-                      common_args: list[str], what: str) -> Path:
+                      common_args: list[str], what: str, speed_factor: float = 1.0) -> Path:
     """Write the (cropped) passenger network of area ``name`` to ``out_file``.
 
-    ``common_args`` are netconvert options shared with generated networks (seed, lefthand, ...).
+    ``common_args`` are netconvert options shared with generated networks (seed, lefthand, ...);
+    ``speed_factor`` multiplies every speed limit of the shipped network.
     """
     args = ["--sumo-net-file", str(osm_network_path(name)), "--keep-edges.by-vclass", "passenger",
             "--keep-edges.components", "1", "--remove-edges.isolated"]
+    if speed_factor != 1.0:
+        args += ["--speed.factor", f"{speed_factor:g}"]
     if crop is not None:
         args += ["--keep-edges.in-boundary", ",".join(f"{v:g}" for v in crop)]
     # Two passes over the source: the first finds the edges that survive the crop, the second crops
