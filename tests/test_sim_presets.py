@@ -205,8 +205,9 @@ def test_coverage_preset_adds_two_motorway_scene_towns(presets):
     rates, coverage = presets["sim_organic_plus_wide_scenes_rates"], presets["sim_coverage"]
     train = coverage["splits"]["train"]["sources"]
     assert set(train) == {"town", "wide", "scenes", "motorway_scenes"}
-    for part in ("town", "wide", "scenes"):  # the rates preset's twelve towns unchanged
-        assert train[part] == rates["splits"]["train"]["sources"][part]
+    for part in ("town", "wide", "scenes"):  # the rates preset's twelve towns, their sample times stamped off
+        assert train[part] == {**rates["splits"]["train"]["sources"][part], "clock_jitter_s": 0.0005}
+    assert train["motorway_scenes"]["clock_jitter_s"] == 0.0005
     motorway = sources(coverage)["train"].sources["motorway_scenes"]
     assert motorway.scenes == sources(rates)["train"].sources["scenes"].scenes
     towns = {t.name: t for t in motorway.towns}

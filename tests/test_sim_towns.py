@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import shapely
 from shapely import STRtree
@@ -22,10 +23,10 @@ TINY_TOWN = {"network": {"kind": "grid", "number": 3, "length_m": 150.0, "attach
              "demand": {"period_s": 1.5, "min_trip_m": 100.0}}
 
 
-def build(out: Path, *, lefthand: bool = False, seed: int = 0) -> Path:
+def build(out: Path, *, lefthand: bool = False, seed: int = 0, clock_jitter_s: float = 0.0) -> Path:
     source = SimTownSource(towns=[{"name": "tiny", "lefthand": lefthand, **TINY_TOWN}],
                            sensor=SensorModel(name="ground_truth"), num_egos=4, duration_s=150.0, warmup_s=30.0,
-                           seed=seed, log=lambda line: None)
+                           seed=seed, clock_jitter_s=clock_jitter_s, log=lambda line: None)
     source.build(out)
     return out / "tiny"
 
@@ -103,6 +104,29 @@ def test_same_config_and_seed_give_byte_identical_trails(right_town, tmp_path):
     assert (again / "lanes.geojson").read_bytes() == (right_town / "lanes.geojson").read_bytes()
     other_seed = build(tmp_path / "other", seed=1)
     assert (other_seed / "trails.parquet").read_bytes() != (right_town / "trails.parquet").read_bytes()
+
+
+def test_clock_jitter_moves_only_the_time_labels(right_town, tmp_path):
+    import json
+
+    jittered_folder = build(tmp_path, clock_jitter_s=0.0005)
+    exact, jittered = read_dataset(right_town).trails, read_dataset(jittered_folder).trails
+    assert len(exact) == len(jittered)
+    moved = jittered["t"] - exact["t"]
+    assert moved.abs().max() <= 0.0005 + 1e-9 and moved.abs().max() > 0.0004
+    # one stamp per instant: egos and the objects they saw at one time move together
+    assert (moved.groupby(exact["t"].round(6)).nunique() == 1).all()
+    derived = ["yaw", "speed"]  # read_dataset fills unknown ones from positions and times
+    pd.testing.assert_frame_equal(jittered.drop(columns=["t", *derived]), exact.drop(columns=["t", *derived]))
+    meta = json.loads((jittered_folder / "meta.json").read_text())
+    assert meta["clock_jitter_s"] == 0.0005  # the format keeps a source's extra keys at the top level
+    assert "clock_jitter_s" not in json.loads((right_town / "meta.json").read_text())
+
+
+def test_clock_jitter_beyond_half_the_step_is_refused():
+    with pytest.raises(ValueError, match=r"clock_jitter_s 0.3 s must be below half the smallest simulation step"):
+        SimTownSource(towns=[{"name": "tiny", **TINY_TOWN}], sensor=SensorModel(name="ground_truth"),
+                      clock_jitter_s=0.3)
 
 
 def test_dataset_has_egos_objects_and_sizes(right_town):

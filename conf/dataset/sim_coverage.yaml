@@ -20,6 +20,19 @@ defaults:
   - _self_
 
 name: sim_coverage
+# Argoverse 2's logs stamp each sweep when it was taken: their gaps alternate between 0.0995 and
+# 0.1002 s, and 26 % of AV2's gaps lay below every simulated one (exact steps). Each sampling instant
+# of a training recording is stamped up to 0.5 ms off (trailtr_pl.sim.clock), all its rows alike;
+# validation and test keep exact steps.
+clock_jitter_s: 0.0005
+organic:
+  splits:
+    train:
+      clock_jitter_s: ${dataset.clock_jitter_s}
+wide:
+  splits:
+    train:
+      clock_jitter_s: ${dataset.clock_jitter_s}
 motorway:
   # Bremen's motorways are signed 120 and 160 km/h (33.3 and 44.4 m/s), beyond every real sample's
   # fastest rows (CommonRoad p99 23.5 m/s on MONA's merge); x0.6 gives 20 and 26.7 m/s. Measured on a
@@ -30,6 +43,8 @@ motorway:
 splits:
   train:
     sources:
+      scenes:
+        clock_jitter_s: ${dataset.clock_jitter_s}
       motorway_scenes:
         _target_: trailtr_pl.sim.source.SimTownSource
         sensor: ${sensor_source}
@@ -38,6 +53,7 @@ splits:
         town_defaults: ${dataset.organic.sim.town_defaults}
         seed: 0
         scenes: ${dataset.scenes}
+        clock_jitter_s: ${dataset.clock_jitter_s}
         towns:
           # 10 Hz as NGSIM's US-101 cameras, 5 Hz as MONA's merge video
           - {name: bremen_highway_scenes, sim_seed: 1, network: {kind: osm, name: bremen_highway, speed_factor: 0.6}, demand: "${dataset.motorway.demand}", simulation: {step_s: 0.1}}

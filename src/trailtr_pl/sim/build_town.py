@@ -37,7 +37,8 @@ class SimulatedTown:
 
 def run_seeds(town: TownSpec, seed: int) -> dict[str, int]:
     """Independent seeds of one run's random stages, from the source seed and the town's sim seed."""
-    stages = ("vtypes", "demand", "sumo", "fleet", "sensor")
+    # A stage added later goes last: SeedSequence gives the earlier stages the same seeds as before.
+    stages = ("vtypes", "demand", "sumo", "fleet", "sensor", "clock")
     states = np.random.SeedSequence([seed, town.sim_seed]).generate_state(len(stages))
     return {stage: int(state) % _MAX_SEED for stage, state in zip(stages, states, strict=True)}
 

@@ -15,9 +15,12 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from trailtr_pl.atomic import scratch_directory
 from trailtr_pl.format import DatasetMeta, write_dataset
 from trailtr_pl.sim.build_town import recording_name, run_seeds, simulate_town
+from trailtr_pl.sim.clock import jitter_sample_times
 from trailtr_pl.sim.fleet import record_fleet
 from trailtr_pl.sim.scenes import SceneRecorder, record_scenes
 from trailtr_pl.sim.sensors import SensorModel, apply_sensor_model
@@ -42,6 +45,9 @@ class SimTownSource:
         scenes: record each town with fixed roadside observers instead of the fleet
             (``trailtr_pl.sim.scenes``; a dict is taken as SceneRecorder keywords); ``num_egos``,
             ``sensor_range_m`` and the ego noise are then unused.
+        clock_jitter_s: each sampling instant of a recording is stamped up to this far (uniform) from
+            its exact simulation time, all rows of the instant alike (``trailtr_pl.sim.clock``); 0 keeps
+            the exact steps.
         log: progress printer (one line per town and stage; every line names its town).
         workers: towns built at a time. SUMO runs as a subprocess and most of a town's time is spent
             there, so two threads keep two cores busy; each town depends only on its own seeds, so the
@@ -52,7 +58,7 @@ class SimTownSource:
                  sensor_range_m: float = 50.0, duration_s: float = 900.0, warmup_s: float = 120.0,
                  seed: int = 0, town_defaults: dict[str, Any] | None = None,
                  ego_position_noise_m: float = 0.05, ego_yaw_noise_rad: float = 0.005,
-                 scenes: SceneRecorder | dict[str, Any] | None = None,
+                 scenes: SceneRecorder | dict[str, Any] | None = None, clock_jitter_s: float = 0.0,
                  log: Callable[[str], None] | None = None, workers: int = 2) -> None:
         defaults = {"duration_s": duration_s, "warmup_s": warmup_s, **(town_defaults or {})}
         self.towns: list[TownSpec] = [town_from_dict(t, defaults) for t in towns]
@@ -70,6 +76,13 @@ class SimTownSource:
         self.ego_position_noise_m = ego_position_noise_m
         self.ego_yaw_noise_rad = ego_yaw_noise_rad
         self.scenes = scenes if isinstance(scenes, SceneRecorder) or scenes is None else SceneRecorder(**scenes)
+        if not 0.0 <= clock_jitter_s < float("inf"):
+            raise ValueError(f"SimTownSource: clock_jitter_s must be >= 0, got {clock_jitter_s}")
+        steps = sorted({t.simulation.step_s for t in self.towns})
+        if 2 * clock_jitter_s >= steps[0]:
+            raise ValueError(f"SimTownSource: clock_jitter_s {clock_jitter_s} s must be below half the smallest "
+                             f"simulation step ({steps[0]} s)")
+        self.clock_jitter_s = clock_jitter_s
         self.log = log or _print_flush
         if workers < 1:
             raise ValueError(f"SimTownSource: workers must be at least 1, got {workers}")
@@ -108,6 +121,7 @@ class SimTownSource:
             recorder = {"scenes": dataclasses.asdict(self.scenes)}
             seen_by = f" by {self.scenes.count} roadside scenes"
         sensed = apply_sensor_model(recorded, self.sensor, seed=seeds["sensor"])
+        sensed = jitter_sample_times(sensed, self.clock_jitter_s, np.random.default_rng(seeds["clock"]))
         seconds["fleet and sensor"] = time.perf_counter() - start
         self.log(f"[sim] {town.name}: fleet and sensor {seconds['fleet and sensor']:.1f} s, "
                  f"{len(sensed)} of {len(sim.vehicles)} vehicle states observed")
@@ -116,7 +130,8 @@ class SimTownSource:
                                        f"{recording_name(town, self.seed)}{seen_by}, sensor "
                                        f"{self.sensor.name!r}",
                            extra={"town": town_to_dict(town), "seed": self.seed, **recorder,
-                                  "sensor": self.sensor.name})
+                                  "sensor": self.sensor.name,
+                                  **({"clock_jitter_s": self.clock_jitter_s} if self.clock_jitter_s else {})})
         start = time.perf_counter()
         write_dataset(folder, meta, sensed, sim.lanes)
         seconds["write"] = time.perf_counter() - start
