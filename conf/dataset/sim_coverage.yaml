@@ -11,9 +11,10 @@
 # experiment=quickstart_coverage dataset=sim_coverage tiles=training dataset@compare=commonroad
 # compare_split=val paths.data_root=../shared/data/real`), share of CommonRoad's values inside the training
 # tiles' p1-p99, against sim_organic_plus_wide_scenes_rates: moving trails per lane-km 88 -> 100 %, km
-# driven per lane-km 91 -> 100 %, moving speed 92 -> 99 %, speed 91 -> 97 %; AV2's rows within a point
-# of before. Building the training split took 268 s beside a training run (bremen_highway_scenes 41 s,
-# a10kw_scenes 57 s). Not trained yet.
+# driven per lane-km 91 -> 100 %, moving speed 92 -> 99 %, speed 91 -> 97 %; with clock_jitter_s below,
+# AV2's sampling gap 74 -> 100 %; every other row of either sample within a point of before. Building the
+# training split took 268-318 s beside a training run (bremen_highway_scenes 41 s, a10kw_scenes 57 s).
+# Not trained yet.
 #   python -m trailtr_pl.train experiment=quickstart_coverage dataset=sim_coverage
 defaults:
   - sim_organic_plus_wide_scenes_rates
