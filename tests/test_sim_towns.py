@@ -116,8 +116,8 @@ def test_clock_jitter_moves_only_the_time_labels(right_town, tmp_path):
     assert moved.abs().max() <= 0.0005 + 1e-9 and moved.abs().max() > 0.0004
     # one stamp per instant: egos and the objects they saw at one time move together
     assert (moved.groupby(exact["t"].round(6)).nunique() == 1).all()
-    derived = ["yaw", "speed"]  # read_dataset fills unknown ones from positions and times
-    pd.testing.assert_frame_equal(jittered.drop(columns=["t", *derived]), exact.drop(columns=["t", *derived]))
+    # the simulation stores yaw and speed, so nothing derived from the moved times changes either
+    pd.testing.assert_frame_equal(jittered.drop(columns="t"), exact.drop(columns="t"))
     meta = json.loads((jittered_folder / "meta.json").read_text())
     assert meta["clock_jitter_s"] == 0.0005  # the format keeps a source's extra keys at the top level
     assert "clock_jitter_s" not in json.loads((right_town / "meta.json").read_text())
