@@ -3,7 +3,7 @@
 A simulated recording samples every vehicle at exact steps (0.1, 0.2 or 0.5 s), so every gap between
 two samples of one trail is one of a few exact values. Real logs are not: Argoverse 2's sensor logs
 stamp each lidar sweep with the time it was taken, and their gaps alternate between 0.0995 and 0.1002 s
-(the README's trail-statistics table counts them as outside every simulated gap). ``jitter_sample_times``
+(below every exactly stepped simulated gap, in the README's trail-statistics table). ``jitter_sample_times``
 moves each sampling instant of a recording by its own offset, uniform in ``[-jitter_s, +jitter_s]``,
 and every row sampled at that instant by the same offset, as one sweep's rows share one stamp. Positions
 stay where they were: the label moves, not the vehicle. Nothing here knows about SUMO or configs.
