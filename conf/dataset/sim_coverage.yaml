@@ -2,9 +2,9 @@
 # towns of sim_organic_plus_wide_scenes_rates (fleet and roadside-scene towns at 10, 5 and 2 Hz) plus two
 # motorway towns from the real street layouts that ship with SUMO, recorded as roadside scenes.
 # Why (trail_stats, experiment=quickstart_coverage against commonroad/val, 2026-12-24): the rows that
-# sim_organic_plus_wide_scenes_rates leaves uncovered come from CommonRoad's motorway recordings. Its
-# moving rows reach 20.2 m/s at p95 (MONA's merge 22.8 m/s, US-101 17.1 m/s) and its busiest tiles hold
-# 449 moving trails per lane-km at p95: 92 % of its moving speeds and 88 % of its trails per lane-km lie
+# sim_organic_plus_wide_scenes_rates leaves uncovered are CommonRoad's fastest rows and busiest tiles.
+# Its moving rows reach 20.2 m/s at p95 (p95 of every row: MONA's merge 22.8, US-101 14.5 and 17.1),
+# its tiles 449 moving trails per lane-km at p95: 92 % of its moving speeds and 88 % of its trails per lane-km lie
 # inside the simulated p1-p99. The generated towns' freeways (25 m/s) are 80-200 m between junctions, so
 # hardly anyone reaches their limit there; a motorway with slip roads and dense traffic is what was missing.
 # Measured (2026-12-24, docs/sim_to_real.md "Motorway scene towns"; `python -m trailtr_pl.trail_stats
