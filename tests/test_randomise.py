@@ -27,6 +27,7 @@ from trailtr_pl.data.randomise import (
     sample_keep_fraction,
     sample_trail_parameters,
     trail_vertices,
+    turn_cut_shift,
 )
 from trailtr_pl.data.raster import RasterSettings, rasterise_with_mask, segments_from_trails
 from trailtr_pl.data.tiles import Tile, sample_tile
@@ -125,6 +126,98 @@ def test_displacement_is_clipped_and_a_subset_moves_like_the_whole():
     np.testing.assert_allclose(whole.start, alone.start, atol=1e-9)
 
 
+def reference_turn_rate(xy: np.ndarray, window_m: float) -> np.ndarray:
+    """One trail's heading change per metre at each point, one point at a time: the unwrapped heading
+    of travel (bisector at inner points) between the last point >= window/2 behind and the first
+    >= window/2 ahead (the ends where there is none), over their arc distance."""
+    n = len(xy)
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    heading = []
+    for i in range(n):
+        before = xy[i] - xy[i - 1] if i > 0 else None
+        after = xy[i + 1] - xy[i] if i + 1 < n else None
+        units = [v / np.hypot(*v) for v in (before, after) if v is not None]
+        tangent = units[0] + units[1] if len(units) == 2 else units[0]
+        heading.append(float(np.arctan2(tangent[1], tangent[0])))
+    unwrapped = [heading[0]]
+    for i in range(1, n):
+        step = (heading[i] - heading[i - 1] + np.pi) % (2 * np.pi) - np.pi
+        unwrapped.append(unwrapped[-1] + step)
+    rate = np.zeros(n)
+    for i in range(n):
+        behind = max([j for j in range(n) if arc[j] <= arc[i] - window_m / 2], default=0)
+        ahead = min([j for j in range(n) if arc[j] >= arc[i] + window_m / 2], default=n - 1)
+        if arc[ahead] - arc[behind] > 1e-9:
+            rate[i] = (unwrapped[ahead] - unwrapped[behind]) / (arc[ahead] - arc[behind])
+    return rate
+
+
+def test_turn_rate_matches_a_point_by_point_reference():
+    meta, frame, _ = road_grid_dataset(np.random.default_rng(6), blocks=2, block_m=60.0, trails=12, dt=0.2)
+    segments, trail_ids = segments_from_trails(frame, min_speed_mps=1.0)
+    vertices = trail_vertices(segments)
+    assert np.abs(vertices.turn_per_m).max() > 0.02  # the trails turn at junctions
+    for k, trail_id in enumerate(trail_ids):
+        xy = frame.loc[frame["trail_id"] == trail_id, ["x", "y"]].to_numpy(np.float64)
+        ids = np.unique(np.concatenate([vertices.start_id[segments.trail == k], vertices.end_id[segments.trail == k]]))
+        np.testing.assert_allclose(vertices.turn_per_m[ids], reference_turn_rate(xy, 10.0), atol=1e-9)
+        assert np.all(vertices.trail_first[ids] == ids[0]) and np.all(vertices.trail_last[ids] == ids[-1])
+
+
+def quarter_turn_trail(trail_id: str, left: bool, radius_m: float = 10.0, y0: float = 0.0):
+    """40 m east, a quarter circle of ``radius_m`` to the left (north) or right (south), 40 m on; 0.5 m apart."""
+    straight = np.arange(0.0, 40.0, 0.5)
+    angle = np.arange(0.0, np.pi / 2, 0.5 / radius_m)
+    turn = 1.0 if left else -1.0
+    arc_x = 40.0 + radius_m * np.sin(angle)
+    arc_y = turn * radius_m * (1 - np.cos(angle))
+    out_y = turn * (radius_m + np.arange(0.0, 40.0, 0.5))
+    x = np.concatenate([straight, arc_x, np.full(len(out_y), 40.0 + radius_m)])
+    y = y0 + np.concatenate([np.zeros(len(straight)), arc_y, out_y])
+    return make_trails(trail_id=trail_id, t=np.arange(len(x)) * 0.1, x=x, y=y, speed=5.0, width=1.8)
+
+
+@pytest.mark.parametrize("lefthand", [False, True])
+def test_turn_cut_moves_turns_across_traffic_to_their_inside_only(lefthand):
+    import pandas as pd
+
+    trails = pd.concat([quarter_turn_trail("left", True), quarter_turn_trail("right", False, y0=100.0)],
+                       ignore_index=True)
+    segments, trail_ids = segments_from_trails(trails, min_speed_mps=1.0)
+    cut = TrailRandomisation(turn_cut_m=(1.2, 1.2), max_lateral_m=3.0)
+    assert cut.lateral and cut.active and not cut.jitter
+    moved = randomise_segments(segments, trail_vertices(segments), np.arange(len(segments)),
+                               np.random.default_rng(0), cut, lefthand=lefthand)
+    across = "right" if lefthand else "left"  # the turn that crosses the opposing traffic
+    centre = np.array([40.0, 10.0]) if across == "left" else np.array([40.0, 90.0])  # its circle's centre
+    for k, name in enumerate(trail_ids):
+        mine = segments.trail == k
+        before, after = segments.start[mine], moved.start[mine]
+        shift = np.hypot(*(after - before).T)
+        on_arc = (before[:, 0] > 41.0) & (np.abs(before[:, 1] - (0.0 if name == "left" else 100.0)) < 9.0) \
+            & (before[:, 0] < 49.0)
+        far = (before[:, 0] < 30.0) | (np.abs(before[:, 1] - (0.0 if name == "left" else 100.0)) > 20.0)
+        if name == across:
+            # Radius 10 m is sharper than turn_cut_radius_m (20 m): the full 1.2 m towards the centre.
+            np.testing.assert_allclose(shift[on_arc], 1.2, atol=1e-6)
+            inward = np.hypot(*(before[on_arc] - centre).T) - np.hypot(*(after[on_arc] - centre).T)
+            np.testing.assert_allclose(inward, 1.2, atol=1e-6)
+            np.testing.assert_allclose(shift[far], 0.0, atol=1e-12)
+        else:
+            np.testing.assert_allclose(shift, 0.0, atol=1e-12)
+
+
+def test_turn_cut_scales_with_the_turn_rate_below_the_radius():
+    rate = np.array([-0.2, 0.0, 0.01, 0.025, 0.05, 0.5])
+    np.testing.assert_allclose(turn_cut_shift(rate, np.full(6, 1.0), 20.0), [0.0, 0.0, -0.2, -0.5, -1.0, -1.0])
+    segments, _ = segments_from_trails(quarter_turn_trail("wide", True, radius_m=40.0), min_speed_mps=1.0)
+    moved = randomise_segments(segments, trail_vertices(segments), np.arange(len(segments)), np.random.default_rng(0),
+                               TrailRandomisation(turn_cut_m=(1.0, 1.0)))
+    middle = np.argmin(np.hypot(*(segments.start - [40 + 40 * np.sin(np.pi / 4), 40 * (1 - np.cos(np.pi / 4))]).T))
+    # A 40 m radius turns at half the full-cut rate: half the cut.
+    assert np.hypot(*(moved.start[middle] - segments.start[middle])) == pytest.approx(0.5, abs=1e-3)
+
+
 # --- distributions of the sampled parameters -------------------------------------------------------
 
 def test_keep_fraction_distributions():
@@ -151,6 +244,13 @@ def test_trail_parameter_distributions():
     assert stats.kstest(np.rad2deg(params.yaw_noise_rad), stats.uniform(0.0, 3.0).cdf).pvalue > 0.01
     off = sample_trail_parameters(np.random.default_rng(1), 10, TrailRandomisation())
     assert not np.any(off.offset_m) and not np.any(off.jitter_m) and not np.any(off.yaw_noise_rad)
+    assert not np.any(params.turn_cut_m) and not np.any(off.turn_cut_m)
+    cut = replace(DR, turn_cut_m=(0.0, 1.5))
+    with_cut = sample_trail_parameters(np.random.default_rng(1), 50000, cut)
+    assert stats.kstest(with_cut.turn_cut_m, stats.uniform(0.0, 1.5).cdf).pvalue > 0.01
+    # The cut is drawn last: every other draw is that of the same settings without it.
+    np.testing.assert_array_equal(with_cut.offset_m, params.offset_m)
+    np.testing.assert_array_equal(with_cut.yaw_noise_rad, params.yaw_noise_rad)
 
 
 def test_applied_noise_has_the_sampled_spread():
@@ -284,6 +384,10 @@ def test_datamodule_takes_the_switches_and_validates_them(tmp_path):
         TrailDataModule(grid=GRID, trail_randomisation={"lateral_ofset_std_m": 0.5})
     with pytest.raises(ValueError, match="position_jitter_m"):
         TrailRandomisation(position_jitter_m=(0.3, 0.1))
+    with pytest.raises(ValueError, match="turn_cut_m"):
+        TrailRandomisation(turn_cut_m=(1.0, 0.5))
+    with pytest.raises(ValueError, match="turn_cut_radius_m"):
+        TrailRandomisation(turn_cut_m=(0.0, 1.0), turn_cut_radius_m=0.0)
 
 
 def test_quickstart_coverage_is_the_window_recipe_with_trail_randomisation_on_the_rate_towns(compose_cfg):

@@ -57,6 +57,8 @@ trail_randomisation:
   max_lateral_m: 3.0           # the shift (offset + wander) is clipped to +- this (m)
   position_jitter_m: [0.0, 0.0]      # per-trail std of isotropic per-point position noise (uniform, m)
   yaw_noise_deg: [0.0, 0.0]          # per-trail std of per-segment yaw noise (uniform, degrees)
+  turn_cut_m: [0.0, 0.0]       # per-trail inward cut of turns across the opposing traffic (uniform, m; added before the clip)
+  turn_cut_radius_m: 20.0      # turns at least this sharp (radius, m) get the whole cut, wider ones a share of it
 # Short recordings: this share of the augmented tiles keeps only the segments recorded within one time
 # window, log-uniform in `seconds`, centred on a random segment's start time (trailtr_pl.data.randomise).
 # Real scenes last seconds, a simulated town 15 minutes; the GT filter above then drops the lanes the

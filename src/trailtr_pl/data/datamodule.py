@@ -95,7 +95,7 @@ class TrailDataModule(L.LightningDataModule):
             keep_fraction_scale: ``uniform`` or ``log`` (log-uniform in ``keep_fraction``: as many tiles
                 keep 5-10 % of their trails as keep 50-100 %, for a range [0.05, 1]).
             trail_randomisation: the keys of ``randomise.TrailRandomisation`` (per-trail lateral offset and
-                wander, position jitter, yaw noise of the kept trails); None or all zero: off. Like
+                wander, turn cut, position jitter, yaw noise of the kept trails); None or all zero: off. Like
                 ``keep_fraction``, it applies to augmented training tiles only, never to validation/test.
             recording_window: the keys of ``randomise.RecordingWindow``: a share of the augmented training
                 tiles keeps only the segments of a short time window, as a few seconds of recording would

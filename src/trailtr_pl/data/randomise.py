@@ -12,6 +12,9 @@ still depends only on (seed, epoch, index). Nothing here knows about configs or 
 - ``lateral_displacement``: a per-trail constant offset plus a slow sinusoidal wander along the arc
   length, clipped to ``max_lateral_m``; positive towards the kerb (right in right-hand traffic, left
   in left-hand traffic), the sign convention of the report.
+- ``turn_rate`` / ``turn_cut_shift``: the trail's heading change per metre around each point, and a
+  sideways shift to the inside of the turns that cross the opposing traffic (left turns in right-hand
+  traffic), growing with that rate: real drivers take those turns tighter than SUMO's internal lanes.
 - ``RecordingWindow`` / ``window_mask``: keep only the segments recorded within a short time window,
   as if the tile came from a recording of a few seconds (real scenes last 10-20 s; a simulated town
   runs for 15 minutes), so lanes are driven over part of their length only.
@@ -126,6 +129,11 @@ class TrailRandomisation:
         (degrees), drawn per segment. The trail grid takes directions from the displacement and uses the
         yaw only for segments that hardly move, so this matters little to the grid; the jitter is what
         widens the directions it sees.
+    turn_cut_m: each trail cuts the inside of its turns away from the kerb (left turns in right-hand
+        traffic) by a distance uniform in this range, in full where it turns at least as sharply as a
+        circle of ``turn_cut_radius_m`` and in proportion to its turn rate below that
+        (``turn_cut_shift``); it adds to the offset and wander before the clip. Turns towards the kerb
+        are left as simulated.
     """
 
     lateral_offset_mean_m: float = 0.0
@@ -135,6 +143,8 @@ class TrailRandomisation:
     max_lateral_m: float = 3.0
     position_jitter_m: tuple[float, float] = (0.0, 0.0)
     yaw_noise_deg: tuple[float, float] = (0.0, 0.0)
+    turn_cut_m: tuple[float, float] = (0.0, 0.0)
+    turn_cut_radius_m: float = 20.0
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.lateral_offset_mean_m):
@@ -143,9 +153,11 @@ class TrailRandomisation:
             raise ValueError(f"lateral_offset_std_m must be >= 0, got {self.lateral_offset_std_m}")
         if not self.max_lateral_m > 0:
             raise ValueError(f"max_lateral_m must be > 0, got {self.max_lateral_m}")
+        if not self.turn_cut_radius_m > 0:
+            raise ValueError(f"turn_cut_radius_m must be > 0, got {self.turn_cut_radius_m}")
         # Lists from a config become tuples, so the object stays hashable and comparable.
         for name, strict in (("wander_amplitude_m", False), ("wander_wavelength_m", True),
-                             ("position_jitter_m", False), ("yaw_noise_deg", False)):
+                             ("position_jitter_m", False), ("yaw_noise_deg", False), ("turn_cut_m", False)):
             object.__setattr__(self, name, _range(name, getattr(self, name), strict=strict))
 
     @classmethod
@@ -154,8 +166,14 @@ class TrailRandomisation:
         return _settings_from_mapping(cls, values, "trail randomisation")
 
     @property
+    def turn_cut(self) -> bool:
+        return self.turn_cut_m[1] > 0
+
+    @property
     def lateral(self) -> bool:
-        return self.lateral_offset_mean_m != 0 or self.lateral_offset_std_m > 0 or self.wander_amplitude_m[1] > 0
+        """Whether trails move sideways at all (offset, wander or turn cut)."""
+        return (self.lateral_offset_mean_m != 0 or self.lateral_offset_std_m > 0 or self.wander_amplitude_m[1] > 0
+                or self.turn_cut)
 
     @property
     def jitter(self) -> bool:
@@ -187,6 +205,9 @@ class TrailVertices:
     end_id: np.ndarray  # (S,) int64
     arc_m: np.ndarray  # (P,) float64 distance along the trail's kept segments from its first point
     normal: np.ndarray  # (P, 2) float64 unit normal, to the right of the direction of travel
+    trail_first: np.ndarray  # (P,) int64 id of the first point of the point's trail
+    trail_last: np.ndarray  # (P,) int64 id of the last point of the point's trail
+    turn_per_m: np.ndarray  # (P,) float64 ``turn_rate`` over ``TURN_WINDOW_M``, 1/m, counter-clockwise positive
 
 
 def _unit(vectors: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -208,7 +229,7 @@ def trail_vertices(segments: Segments) -> TrailVertices:
     count = len(segments)
     if count == 0:
         empty = np.zeros(0, dtype=np.int64)
-        return TrailVertices(empty, empty.copy(), np.zeros(0), np.zeros((0, 2)))
+        return TrailVertices(empty, empty.copy(), np.zeros(0), np.zeros((0, 2)), empty.copy(), empty.copy(), np.zeros(0))
     yaw_dir = np.stack([np.cos(segments.yaw), np.sin(segments.yaw)], axis=1)
     delta = segments.end - segments.start
     direction = _unit(delta, yaw_dir)
@@ -241,14 +262,67 @@ def trail_vertices(segments: Segments) -> TrailVertices:
     bisector = _unit(direction[inner - 1] + direction[inner], direction[inner])
     tangent[start_id[inner]] = bisector
     normal = np.stack([tangent[:, 1], -tangent[:, 0]], axis=1)
-    return TrailVertices(start_id.astype(np.int64), end_id.astype(np.int64), arc, normal)
+
+    # A trail's points are consecutive ids: its first is its first segment's start, its last the end
+    # of the segment before the next trail's first.
+    first_point = start_id[first]
+    last_point = np.append(first_point[1:] - 1, points - 1)
+    extent = np.diff(np.append(first_point, points))
+    trail_first = np.repeat(first_point, extent).astype(np.int64)
+    trail_last = np.repeat(last_point, extent).astype(np.int64)
+    return TrailVertices(start_id.astype(np.int64), end_id.astype(np.int64), arc, normal, trail_first, trail_last,
+                         turn_rate(arc, normal, trail_first, trail_last))
+
+
+# The turn rate is a curvature smoothed over about two car lengths: at 10 Hz a point is 0.8 m from the
+# next, and a few centimetres of box noise would otherwise read as sharp turns.
+TURN_WINDOW_M = 10.0
+
+
+def turn_rate(arc_m: np.ndarray, normal: np.ndarray, trail_first: np.ndarray, trail_last: np.ndarray,
+              window_m: float = TURN_WINDOW_M) -> np.ndarray:
+    """(P,) signed heading change per metre at each point (1/m, counter-clockwise positive), from the
+    ``TrailVertices`` fields of the same names.
+
+    The heading is the points' direction of travel (from ``normal``), unwrapped along the trail; the
+    rate at a point is the heading change between the last point of its trail at least ``window_m / 2``
+    behind it and the first at least as far ahead (the trail's ends where it is shorter), over their arc
+    distance: a curvature smoothed over about ``window_m``, so that the kinks of a few noisy samples do
+    not count as turns. Zero where that distance is zero (a trail of one point, or stops).
+    """
+    count = len(arc_m)
+    if count == 0:
+        return np.zeros(0)
+    heading = np.arctan2(normal[:, 0], -normal[:, 1])
+    step = np.angle(np.exp(1j * np.diff(heading)))  # wrapped to (-pi, pi]
+    step[trail_first[1:] == np.arange(1, count)] = 0.0  # no turn across two trails
+    unwrapped = np.concatenate([[0.0], np.cumsum(step)])
+    # Arc length made non-decreasing over the whole array: each trail starts beyond the previous one's end.
+    rank = np.cumsum(trail_first == np.arange(count)) - 1
+    along = arc_m + rank * (arc_m.max() + window_m + 1.0)
+    ahead = np.minimum(np.searchsorted(along, along + window_m / 2, side="left"), trail_last)
+    behind = np.maximum(np.searchsorted(along, along - window_m / 2, side="right") - 1, trail_first)
+    distance = along[ahead] - along[behind]
+    rate = np.zeros(count)
+    moved = distance > 1e-9
+    rate[moved] = (unwrapped[ahead] - unwrapped[behind])[moved] / distance[moved]
+    return rate
+
+
+def turn_cut_shift(rate_per_m: np.ndarray, cut_m: np.ndarray, radius_m: float) -> np.ndarray:
+    """(P,) sideways shift (positive towards the kerb) of points turning at ``rate_per_m``
+    (counter-clockwise positive, in the kerb-mirrored frame: positive = away from the kerb) for trails
+    that cut ``cut_m`` (P,): ``-cut * min(1, rate * radius)`` on turns away from the kerb, zero on the
+    others."""
+    return -cut_m * np.clip(rate_per_m * radius_m, 0.0, 1.0)
 
 
 def lateral_displacement(arc_m: np.ndarray, offset_m: np.ndarray, amplitude_m: np.ndarray, wavelength_m: np.ndarray,
-                         phase: np.ndarray, max_lateral_m: float) -> np.ndarray:
+                         phase: np.ndarray, max_lateral_m: float, turn_shift_m: np.ndarray | float = 0.0) -> np.ndarray:
     """(P,) sideways shift of points at arc length ``arc_m``: ``offset + amplitude sin(2 pi arc / wavelength
-    + phase)``, clipped to +- ``max_lateral_m``; the other arrays are the points' trails' parameters (P,)."""
-    shift = offset_m + amplitude_m * np.sin(2 * np.pi * arc_m / wavelength_m + phase)
+    + phase) + turn_shift``, clipped to +- ``max_lateral_m``; the other arrays are the points' trails'
+    parameters (P,), ``turn_shift_m`` the points' ``turn_cut_shift``."""
+    shift = offset_m + amplitude_m * np.sin(2 * np.pi * arc_m / wavelength_m + phase) + turn_shift_m
     return np.clip(shift, -max_lateral_m, max_lateral_m)
 
 
@@ -262,6 +336,7 @@ class TrailParameters:
     phase: np.ndarray
     jitter_m: np.ndarray
     yaw_noise_rad: np.ndarray
+    turn_cut_m: np.ndarray
 
 
 def sample_trail_parameters(rng: np.random.Generator, trails: int, settings: TrailRandomisation) -> TrailParameters:
@@ -276,7 +351,9 @@ def sample_trail_parameters(rng: np.random.Generator, trails: int, settings: Tra
         phase = rng.uniform(0.0, 2 * np.pi, trails)
     jitter = rng.uniform(*settings.position_jitter_m, trails) if settings.jitter else zeros
     yaw = np.deg2rad(rng.uniform(*settings.yaw_noise_deg, trails)) if settings.yaw_noise else zeros
-    return TrailParameters(offset, amplitude, wavelength, phase, jitter, yaw)
+    # Drawn last, so the draws of settings without a turn cut are those of before it existed.
+    cut = rng.uniform(*settings.turn_cut_m, trails) if settings.turn_cut else zeros
+    return TrailParameters(offset, amplitude, wavelength, phase, jitter, yaw, cut)
 
 
 def randomise_segments(segments: Segments, vertices: TrailVertices, index: np.ndarray, rng: np.random.Generator,
@@ -300,9 +377,14 @@ def randomise_segments(segments: Segments, vertices: TrailVertices, index: np.nd
     xy = np.concatenate([subset.start, subset.end])[first]
     point_trail = np.concatenate([trail_of, trail_of])[first]
     if settings.lateral:
+        turn_shift = 0.0
+        if settings.turn_cut:
+            # Away from the kerb is counter-clockwise in right-hand traffic, clockwise in left-hand.
+            rate = vertices.turn_per_m[points] * (-1.0 if lefthand else 1.0)
+            turn_shift = turn_cut_shift(rate, params.turn_cut_m[point_trail], settings.turn_cut_radius_m)
         shift = lateral_displacement(vertices.arc_m[points], params.offset_m[point_trail],
                                      params.amplitude_m[point_trail], params.wavelength_m[point_trail],
-                                     params.phase[point_trail], settings.max_lateral_m)
+                                     params.phase[point_trail], settings.max_lateral_m, turn_shift)
         xy = xy + (-1.0 if lefthand else 1.0) * shift[:, None] * vertices.normal[points]
     if settings.jitter:
         xy = xy + rng.standard_normal((len(points), 2)) * params.jitter_m[point_trail, None]
