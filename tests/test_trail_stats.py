@@ -24,6 +24,8 @@ from trailtr_pl.trail_stats import (
     inside_tile,
     ks_distance,
     lane_length_in_tile,
+    lane_statistics,
+    lane_turn,
     match_points_to_lanes,
     measure_dataset,
     measure_training_tiles,
@@ -306,6 +308,33 @@ def test_offset_on_a_connector_counts_as_connector(tmp_path):
     assert "yaw_vs_motion_deg" in v  # from the other cars; the turner has no stored yaw
 
 
+@pytest.mark.parametrize("lefthand", [False, True])
+def test_offsets_on_turns_across_traffic(lefthand):
+    """Quarter-circle connectors of radius 10 m, one turning left and one right, with points 0.4 m
+    inside each: only the turn across the opposing traffic (left in right-hand traffic, right in
+    left-hand) lands in that row, at -0.4 m (away from the kerb)."""
+    angle = np.linspace(0.0, np.pi / 2, 31)
+    left = np.stack([10 * np.sin(angle), 10 * (1 - np.cos(angle))], axis=1)  # centre (0, 10)
+    right = np.stack([10 * np.sin(angle), -10 * (1 - np.cos(angle))], axis=1) + [0.0, 100.0]  # centre (0, 90)
+    lanes = [Lane("left", "connector", left), Lane("right", "connector", right),
+             Lane("road", "lane", np.array([[-50.0, 200.0], [50.0, 200.0]]))]
+    # 30 chords: the first points pi / 120 past east, the last pi / 120 short of north
+    assert lane_turn(left) == pytest.approx(np.pi / 2 - np.pi / 60) and lane_turn(right) == pytest.approx(-lane_turn(left))
+    assert lane_turn(np.array([[0.0, 0.0], [1.0, 0.0]])) == 0.0
+    mid = np.linspace(0.2, np.pi / 2 - 0.2, 9)
+    inside_left = np.stack([9.6 * np.sin(mid), 10 - 9.6 * np.cos(mid)], axis=1)
+    inside_right = np.stack([9.6 * np.sin(mid), 90 + 9.6 * np.cos(mid)], axis=1)
+    xy = np.concatenate([inside_left, inside_right, [[0.0, 200.3]]])
+    heading = np.concatenate([mid, -mid, [0.0]])
+    values = lane_statistics(xy, heading, lanes, mirror=-1.0 if lefthand else 1.0, settings=StatsSettings())
+    assert values["on_lane"].mean() == 1.0 and len(values["lateral_offset_connector_m"]) == 18
+    np.testing.assert_allclose(values["lateral_offset_turn_across_m"], np.full(9, -0.4), atol=1e-2)
+    # The same points, by connector: inside a left turn is left of it (-), inside a right turn right (+).
+    kerb = -1.0 if lefthand else 1.0
+    np.testing.assert_allclose(np.sort(values["lateral_offset_connector_m"]),
+                               np.sort(np.concatenate([np.full(9, -0.4 * kerb), np.full(9, 0.4 * kerb)])), atol=1e-2)
+
+
 def test_without_lanes_only_trail_statistics(tmp_path):
     dataset = read_dataset(_road_dataset(tmp_path / "road"), derive=False)
     write_dataset(tmp_path / "bare", dataset.meta, dataset.trails)
@@ -331,9 +360,9 @@ def test_entry_point_writes_the_report(compose_cfg, tiny_town):
     assert json.loads((out / "trail_stats.json").read_text()) == json.loads(json.dumps(record))
     rows = record["comparison"]
     assert {r["statistic"] for r in rows} == set(STATISTICS) - {"yaw_vs_motion_deg"}  # no stored yaw
-    # the synthetic towns have no junction connectors: that row is there, empty, and sorted last
-    assert rows[-1]["statistic"] == "lateral_offset_connector_m" and rows[-1]["ks"] is None
-    assert all(r["ks"] == 0 for r in rows[:-1])
+    # the synthetic towns have no junction connectors: those rows are there, empty, and sorted last
+    assert {r["statistic"] for r in rows[-2:]} == {"lateral_offset_connector_m", "lateral_offset_turn_across_m"}
+    assert all(r["ks"] is None for r in rows[-2:]) and all(r["ks"] == 0 for r in rows[:-2])
     assert all(r["ratio"] == pytest.approx(1.0) for r in rows if r["kind"] != "signed" and r["ratio"] is not None)
     assert record["datasets"][0]["counts"]["trails"] == 60
     assert "| statistic (sorted by KS)" in (out / "trail_stats.md").read_text()

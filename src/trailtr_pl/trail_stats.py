@@ -22,7 +22,9 @@ ground truth ``tile_targets`` of the support-filtered lanes). Statistics, pooled
 - per moving point (motion speed >= ``min_speed_mps``, heading = direction of motion from the
   positions, as the trail grid bins it): the signed lateral offset from the nearest map lane whose
   direction is within ``yaw_tolerance_deg`` and that lies within ``max_offset_m``, split by lane kind
-  (``lane`` on a road, ``connector`` through a junction); whether such a lane exists (``on_lane``); the
+  (``lane`` on a road, ``connector`` through a junction), and again for the connectors that turn across
+  the opposing traffic (``turn_across``: left turns in right-hand traffic, by at least
+  ``TURN_ACROSS_DEG`` from their first to their last segment); whether such a lane exists (``on_lane``); the
   heading of motion minus that lane's heading; and the recorded yaw minus the heading of motion where
   the file stores a yaw (heading noise of the boxes).
 
@@ -98,6 +100,8 @@ STATISTICS: dict[str, tuple[str, str, str, str]] = {
     "stationary": ("stationary rows", "share", "row", "share"),
     "lateral_offset_lane_m": ("lateral offset from lane, road lanes", "m", "moving point", "signed"),
     "lateral_offset_connector_m": ("lateral offset from lane, junction connectors", "m", "moving point", "signed"),
+    "lateral_offset_turn_across_m": ("lateral offset from lane, connectors turning across traffic", "m", "moving point",
+                                     "signed"),
     "on_lane": ("moving points on a direction-matched lane", "share", "moving point", "share"),
     "heading_vs_lane_deg": ("heading of motion minus lane heading", "deg", "moving point", "signed"),
     "yaw_vs_motion_deg": ("recorded yaw minus heading of motion", "deg", "moving point", "signed"),
@@ -389,12 +393,31 @@ class DatasetValues:
     notes: list[str] = field(default_factory=list)
 
 
+# A connector whose last segment points this far (counter-clockwise in right-hand traffic) from its first
+# turns across the opposing traffic: a left turn, where real drivers cut the inside (docs/sim_to_real.md).
+TURN_ACROSS_DEG = 45.0
+
+
+def lane_turn(points: np.ndarray) -> float:
+    """Heading of a polyline's last segment minus its first's, wrapped to (-pi, pi] (counter-clockwise
+    positive); 0 for a polyline of one segment or without length."""
+    step = np.diff(np.asarray(points, dtype=np.float64).reshape(-1, 2), axis=0)
+    step = step[np.hypot(step[:, 0], step[:, 1]) > 0]
+    if len(step) < 2:
+        return 0.0
+    first, last = np.arctan2(step[0, 1], step[0, 0]), np.arctan2(step[-1, 1], step[-1, 0])
+    return float(wrap_angle(np.array([last - first]))[0])
+
+
 def lane_statistics(xy: np.ndarray, heading: np.ndarray, lanes: Sequence[Lane], *, mirror: float,
                     settings: StatsSettings) -> dict[str, np.ndarray]:
     """The lane-based moving-point statistics of (P, 2) points heading (P,) rad: whether a direction-matched
-    lane is near (``on_lane``), the signed offset from it by lane kind, and the heading minus its heading;
-    ``mirror`` -1 flips the signs for left-hand traffic."""
+    lane is near (``on_lane``), the signed offset from it by lane kind and on connectors turning across
+    the opposing traffic, and the heading minus its heading; ``mirror`` -1 flips the signs for left-hand
+    traffic."""
     kinds = np.array([lane.kind for lane in lanes])
+    across = (kinds == "connector") & (mirror * np.array([lane_turn(lane.points) for lane in lanes])
+                                       >= np.radians(TURN_ACROSS_DEG))
     match = match_points_to_lanes(xy, heading, [lane.points for lane in lanes], max_distance_m=settings.max_offset_m,
                                   yaw_tolerance_rad=np.radians(settings.yaw_tolerance_deg))
     matched = match.lane >= 0
@@ -402,6 +425,7 @@ def lane_statistics(xy: np.ndarray, heading: np.ndarray, lanes: Sequence[Lane], 
     for kind in ("lane", "connector"):
         on_kind = matched & (kinds[np.maximum(match.lane, 0)] == kind)
         values[f"lateral_offset_{kind}_m"] = mirror * match.offset_m[on_kind]
+    values["lateral_offset_turn_across_m"] = mirror * match.offset_m[matched & across[np.maximum(match.lane, 0)]]
     values["heading_vs_lane_deg"] = mirror * np.degrees(wrap_angle(heading[matched] - match.lane_heading[matched]))
     return values
 
@@ -498,8 +522,8 @@ def measure_dataset(dataset: TrailDataset, *, settings: StatsSettings = StatsSet
     return out
 
 
-POINT_STATISTICS = ("lateral_offset_lane_m", "lateral_offset_connector_m", "on_lane", "heading_vs_lane_deg",
-                    "yaw_vs_motion_deg")
+POINT_STATISTICS = ("lateral_offset_lane_m", "lateral_offset_connector_m", "lateral_offset_turn_across_m", "on_lane",
+                    "heading_vs_lane_deg", "yaw_vs_motion_deg")
 
 
 def measure_training_tiles(tiles: RandomTileDataset, lanes: Sequence[Sequence[Lane]], *, count: int,
