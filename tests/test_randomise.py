@@ -405,6 +405,19 @@ def test_quickstart_coverage_is_the_window_recipe_with_trail_randomisation_on_th
     assert cfg.trainer.max_epochs == window.trainer.max_epochs and cfg.module == window.module
 
 
+def test_quickstart_turn_cut_is_the_coverage_recipe_on_sim_coverage_with_the_cut(compose_cfg):
+    from trailtr_pl.config import build_datamodule, grid_from_config
+
+    cfg = compose_cfg(["experiment=quickstart_turn_cut"])
+    coverage = compose_cfg(["experiment=quickstart_coverage", "dataset=sim_coverage"])
+    assert cfg.dataset == coverage.dataset and cfg.dataset.name == "sim_coverage"
+    dm, coverage_dm = (build_datamodule(c, grid_from_config(c)) for c in (cfg, coverage))
+    assert dm.trail_randomisation == replace(coverage_dm.trail_randomisation, turn_cut_m=(0.0, 2.0),
+                                             max_lateral_m=2.5)
+    assert not coverage_dm.trail_randomisation.turn_cut and dm.trail_randomisation.turn_cut_radius_m == 20.0
+    assert cfg.trainer == coverage.trainer and cfg.module == coverage.module and cfg.model == coverage.model
+
+
 def test_quickstart_dr_turns_the_switches_on(compose_cfg):
     from trailtr_pl.config import build_datamodule, grid_from_config
 
