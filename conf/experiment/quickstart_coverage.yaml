@@ -9,7 +9,8 @@
 # Measured (2026-12-24, docs/sim_to_real.md "Training data that covers the real samples"), share of the
 # real values inside the training tiles' p1-p99: the sampling gap 0 -> 100 % on CommonRoad and 0 -> 74 %
 # on AV2 (its other gaps are 0.0995 s), the lateral offsets on AV2 87 -> 93 % (road lanes) and 80 -> 95 %
-# (connectors), heading noise 95 -> 98 %, yaw noise 89 -> 99 %. Not trained yet.
+# (connectors), heading noise 95 -> 98 %, yaw noise 89 -> 99 %. Trained in the seventeenth and eighteenth
+# sittings (README "Where sim-to-real stands").
 defaults:
   - quickstart_dr
   - quickstart_window
