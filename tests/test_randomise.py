@@ -207,6 +207,21 @@ def test_turn_cut_moves_turns_across_traffic_to_their_inside_only(lefthand):
             np.testing.assert_allclose(shift, 0.0, atol=1e-12)
 
 
+def test_negative_turn_cut_takes_the_turn_wide():
+    segments, _ = segments_from_trails(quarter_turn_trail("left", True), min_speed_mps=1.0)
+    wide = TrailRandomisation(turn_cut_m=(-0.8, -0.8), max_lateral_m=3.0)
+    assert wide.turn_cut and wide.lateral
+    moved = randomise_segments(segments, trail_vertices(segments), np.arange(len(segments)), np.random.default_rng(0),
+                               wide)
+    before, after = segments.start, moved.start
+    on_arc = (before[:, 0] > 41.0) & (before[:, 1] < 9.0) & (before[:, 0] < 49.0)
+    centre = np.array([40.0, 10.0])
+    # Away from the circle's centre, i.e. towards the kerb, by the full 0.8 m (radius 10 m < 20 m).
+    outward = np.hypot(*(after[on_arc] - centre).T) - np.hypot(*(before[on_arc] - centre).T)
+    np.testing.assert_allclose(outward, 0.8, atol=1e-6)
+    np.testing.assert_allclose(turn_cut_shift(np.array([-0.1, 0.05]), np.array([-1.0, -1.0]), 20.0), [0.0, 1.0])
+
+
 def test_turn_cut_scales_with_the_turn_rate_below_the_radius():
     rate = np.array([-0.2, 0.0, 0.01, 0.025, 0.05, 0.5])
     np.testing.assert_allclose(turn_cut_shift(rate, np.full(6, 1.0), 20.0), [0.0, 0.0, -0.2, -0.5, -1.0, -1.0])
@@ -248,6 +263,8 @@ def test_trail_parameter_distributions():
     cut = replace(DR, turn_cut_m=(0.0, 1.5))
     with_cut = sample_trail_parameters(np.random.default_rng(1), 50000, cut)
     assert stats.kstest(with_cut.turn_cut_m, stats.uniform(0.0, 1.5).cdf).pvalue > 0.01
+    signed = sample_trail_parameters(np.random.default_rng(1), 50000, replace(DR, turn_cut_m=(-1.0, 2.0)))
+    assert stats.kstest(signed.turn_cut_m, stats.uniform(-1.0, 3.0).cdf).pvalue > 0.01
     # The cut is drawn last: every other draw is that of the same settings without it.
     np.testing.assert_array_equal(with_cut.offset_m, params.offset_m)
     np.testing.assert_array_equal(with_cut.yaw_noise_rad, params.yaw_noise_rad)
@@ -386,6 +403,10 @@ def test_datamodule_takes_the_switches_and_validates_them(tmp_path):
         TrailRandomisation(position_jitter_m=(0.3, 0.1))
     with pytest.raises(ValueError, match="turn_cut_m"):
         TrailRandomisation(turn_cut_m=(1.0, 0.5))
+    for bad in [(float("nan"), 1.0), (0.0, float("inf")), (-float("inf"), 0.0)]:
+        with pytest.raises(ValueError, match="turn_cut_m must satisfy min <= max, both finite"):
+            TrailRandomisation(turn_cut_m=bad)
+    assert TrailRandomisation(turn_cut_m=(-1.0, 0.0)).turn_cut and not TrailRandomisation().turn_cut
     with pytest.raises(ValueError, match="turn_cut_radius_m"):
         TrailRandomisation(turn_cut_m=(0.0, 1.0), turn_cut_radius_m=0.0)
 

@@ -54,8 +54,9 @@ def _range(name: str, value: tuple[float, float] | list[float], minimum: float =
     if len(value) != 2:
         raise ValueError(f"{name} must be [min, max], got {value!r}")
     lo, hi = float(value[0]), float(value[1])
-    if not (lo > minimum if strict else lo >= minimum) or hi < lo:
-        raise ValueError(f"{name} must satisfy {minimum} {'<' if strict else '<='} min <= max, got {value!r}")
+    if not (lo > minimum if strict else lo >= minimum) or not hi >= lo or not np.isfinite([lo, hi]).all():
+        bound = "" if minimum == -np.inf else f"{minimum} {'<' if strict else '<='} "
+        raise ValueError(f"{name} must satisfy {bound}min <= max, both finite, got {value!r}")
     return lo, hi
 
 
@@ -132,8 +133,9 @@ class TrailRandomisation:
     turn_cut_m: each trail cuts the inside of its turns away from the kerb (left turns in right-hand
         traffic) by a distance uniform in this range, in full where it turns at least as sharply as a
         circle of ``turn_cut_radius_m`` and in proportion to its turn rate below that
-        (``turn_cut_shift``); it adds to the offset and wander before the clip. Turns towards the kerb
-        are left as simulated.
+        (``turn_cut_shift``); it adds to the offset and wander before the clip. A negative cut takes the
+        turn wide instead (towards the kerb), as some real drivers do; the range may span both signs.
+        Turns towards the kerb are left as simulated.
     """
 
     lateral_offset_mean_m: float = 0.0
@@ -157,8 +159,10 @@ class TrailRandomisation:
             raise ValueError(f"turn_cut_radius_m must be > 0, got {self.turn_cut_radius_m}")
         # Lists from a config become tuples, so the object stays hashable and comparable.
         for name, strict in (("wander_amplitude_m", False), ("wander_wavelength_m", True),
-                             ("position_jitter_m", False), ("yaw_noise_deg", False), ("turn_cut_m", False)):
+                             ("position_jitter_m", False), ("yaw_noise_deg", False)):
             object.__setattr__(self, name, _range(name, getattr(self, name), strict=strict))
+        # Signed: negative cuts take turns wide.
+        object.__setattr__(self, "turn_cut_m", _range("turn_cut_m", self.turn_cut_m, minimum=-np.inf))
 
     @classmethod
     def from_mapping(cls, values: TrailRandomisation | dict | None) -> TrailRandomisation:
@@ -167,7 +171,7 @@ class TrailRandomisation:
 
     @property
     def turn_cut(self) -> bool:
-        return self.turn_cut_m[1] > 0
+        return self.turn_cut_m != (0.0, 0.0)
 
     @property
     def lateral(self) -> bool:
@@ -313,7 +317,7 @@ def turn_cut_shift(rate_per_m: np.ndarray, cut_m: np.ndarray, radius_m: float) -
     """(P,) sideways shift (positive towards the kerb) of points turning at ``rate_per_m``
     (counter-clockwise positive, in the kerb-mirrored frame: positive = away from the kerb) for trails
     that cut ``cut_m`` (P,): ``-cut * min(1, rate * radius)`` on turns away from the kerb, zero on the
-    others."""
+    others. A negative ``cut_m`` shifts towards the kerb: the turn taken wide."""
     return -cut_m * np.clip(rate_per_m * radius_m, 0.0, 1.0)
 
 
