@@ -381,15 +381,17 @@ def randomise_segments(segments: Segments, vertices: TrailVertices, index: np.nd
     xy = np.concatenate([subset.start, subset.end])[first]
     point_trail = np.concatenate([trail_of, trail_of])[first]
     if settings.lateral:
+        # The sign of "towards the kerb" along the right-hand normal; away from the kerb is counter-clockwise
+        # in right-hand traffic, clockwise in left-hand.
+        kerb_side = -1.0 if lefthand else 1.0
         turn_shift = 0.0
         if settings.turn_cut:
-            # Away from the kerb is counter-clockwise in right-hand traffic, clockwise in left-hand.
-            rate = vertices.turn_per_m[points] * (-1.0 if lefthand else 1.0)
+            rate = vertices.turn_per_m[points] * kerb_side
             turn_shift = turn_cut_shift(rate, params.turn_cut_m[point_trail], settings.turn_cut_radius_m)
         shift = lateral_displacement(vertices.arc_m[points], params.offset_m[point_trail],
                                      params.amplitude_m[point_trail], params.wavelength_m[point_trail],
                                      params.phase[point_trail], settings.max_lateral_m, turn_shift)
-        xy = xy + (-1.0 if lefthand else 1.0) * shift[:, None] * vertices.normal[points]
+        xy = xy + kerb_side * shift[:, None] * vertices.normal[points]
     if settings.jitter:
         xy = xy + rng.standard_normal((len(points), 2)) * params.jitter_m[point_trail, None]
     yaw = subset.yaw
