@@ -20,6 +20,8 @@
 # (AV2 25.8, map F1 0.581; CommonRoad 29.8, 0.733; plain towns 28.5 / 32.9) as organic_5 rose to 54.2.
 # Seed 0 at 12,800 steps: AV2 25.3 (0.597), CommonRoad 28.8 (0.722): both seeds' maps above the tuned
 # baseline's on both samples (0.588 / 0.712), CommonRoad tile AP +10.9 and +8.0 over it.
+# Seed 2 at 12,800 steps: AV2 25.3 (0.581), CommonRoad 26.1 (0.712, +5.3); the mean of its stages 2 and 3
+# AV2 24.1 (0.589), CommonRoad 28.3 (0.730): over three seeds the tile-AP targets are not met.
 # Not the default: the 19,200-step checkpoint is measured for one seed only, and every README figure
 # of the quickstart, the learning curve and the paper tables was measured on sim_organic_plus_wide.
 defaults:
