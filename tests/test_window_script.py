@@ -39,9 +39,11 @@ pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="the script
 
 
 def _run(
-    repo: Path, *args: str, stop_in: str | None = None, stages: str | None = None, experiment: str | None = None
+    repo: Path, *args: str, stop_in: str | None = None, stages: str | None = None, experiment: str | None = None,
+    with_stdout: bool = False,
 ) -> tuple[int, list[str], str]:
-    """Run the script with ``args`` (default: seed 0); return its exit code, the python calls and stderr."""
+    """Run the script with ``args`` (default: seed 0); return its exit code, the python calls and stderr
+    (stdout instead with ``with_stdout``)."""
     calls = repo / "calls.txt"
     calls.unlink(missing_ok=True)
     env = {**os.environ, "PATH": f"{repo / 'bin'}{os.pathsep}{os.environ['PATH']}", "CALLS": str(calls)}
@@ -55,7 +57,8 @@ def _run(
         env["WINDOW_STAGES"] = stages
     command = ["bash", str(repo / "sweeps" / SCRIPT.name), *(args or ("0",))]
     done = subprocess.run(command, env=env, capture_output=True, text=True)
-    return done.returncode, calls.read_text().splitlines() if calls.exists() else [], done.stderr
+    return (done.returncode, calls.read_text().splitlines() if calls.exists() else [],
+            done.stdout if with_stdout else done.stderr)
 
 
 @pytest.fixture
@@ -91,16 +94,22 @@ def test_stages_chain_resume_and_report(repo: Path) -> None:
         f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage2/checkpoints/last.ckpt",
         "-m trailtr_pl.prepare dataset=sim_organic_short",  # built: a second call names the cache
         "-m trailtr_pl.prepare dataset=sim_organic_short",
-        f"-m trailtr_pl.real_report ckpt={root}/stage3/checkpoints/last.ckpt "
+        # the chain's final model: the mean of stages 2 and 3, reported with stage 3 beside it
+        f"-m trailtr_pl.average_checkpoints {root}/stage2/checkpoints/last.ckpt "
+        f"{root}/stage3/checkpoints/last.ckpt --out {root}/mean_stage2_3.ckpt",
+        f"-m trailtr_pl.real_report ckpt={root}/mean_stage2_3.ckpt reference_ckpt={root}/stage3/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
     ]
 
-    code, calls, _ = _run(repo)  # everything finished and cached: the cache lookup and the report
+    code, calls, stdout = _run(repo, with_stdout=True)  # everything finished and cached: lookup, mean, report
     assert code == 0 and calls == [
         "-m trailtr_pl.prepare dataset=sim_organic_short",
-        f"-m trailtr_pl.real_report ckpt={root}/stage3/checkpoints/last.ckpt "
+        f"-m trailtr_pl.average_checkpoints {root}/stage2/checkpoints/last.ckpt "
+        f"{root}/stage3/checkpoints/last.ckpt --out {root}/mean_stage2_3.ckpt",
+        f"-m trailtr_pl.real_report ckpt={root}/mean_stage2_3.ckpt reference_ckpt={root}/stage3/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",  # not the newer fff... one
     ]
+    assert f"the chain's final model (mean of stages 2 and 3): {root}/mean_stage2_3.ckpt" in stdout
 
 
 def test_dataset_argument_and_last_stage(repo: Path) -> None:
