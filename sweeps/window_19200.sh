@@ -9,9 +9,10 @@
 # with a DATASET; the report goes to outputs/real_report/runs/.
 # WINDOW_STAGES=N (1, 2 or 3; default 3) stops after stage N and reports on it: a long chain run over
 # several sittings, each measuring where it got to.
-# With all three stages the chain's final model is the element-wise mean of its stage-2 and stage-3 weights
-# (the rule fixed in docs/sim_to_real.md, "Averaging the last two stages' weights"): the script writes it
-# to <stage folders>/mean_stage2_3.ckpt and reports it with stage 3 beside it (`reference_ckpt`).
+# With all three stages the script also writes the element-wise mean of the stage-2 and stage-3 weights to
+# <stage folders>/mean_stage2_3.ckpt and reports it with stage 3 beside it (`reference_ckpt`): the rule of
+# docs/sim_to_real.md, "Averaging the last two stages' weights" (it lifted AV2's map F1 on the scene towns
+# and lowered both maps on the plain towns' third seed).
 # WINDOW_EXPERIMENT=NAME trains another experiment on the same schedule (default quickstart_window), e.g.
 # quickstart_coverage; its stage folders are outputs/window_19200/NAME_[DATASET_]s<SEED>/.
 # Resumable: a stage with metrics.json (train writes it at the end of a finished run) is skipped; a stage
@@ -79,11 +80,12 @@ if [[ -z "${short_val}" ]]; then
   exit 1
 fi
 report=(ckpt="${root}/stage${last_stage}/checkpoints/last.ckpt")
+mean="${root}/mean_stage2_3.ckpt"
 if (( last_stage == 3 )); then
   python -m trailtr_pl.average_checkpoints "${root}/stage2/checkpoints/last.ckpt" \
-    "${root}/stage3/checkpoints/last.ckpt" --out "${root}/mean_stage2_3.ckpt"
-  report=(ckpt="${root}/mean_stage2_3.ckpt" reference_ckpt="${root}/stage3/checkpoints/last.ckpt")
+    "${root}/stage3/checkpoints/last.ckpt" --out "${mean}"
+  report=(ckpt="${mean}" reference_ckpt="${root}/stage3/checkpoints/last.ckpt")
 fi
 python -m trailtr_pl.real_report "${report[@]}" "datasets=[av2,commonroad,${short_val}]"
 echo "checkpoints in ${root}/stage1..${last_stage}/checkpoints"
-if (( last_stage == 3 )); then echo "the chain's final model (mean of stages 2 and 3): ${root}/mean_stage2_3.ckpt"; fi
+if (( last_stage == 3 )); then echo "the mean of stages 2 and 3: ${mean}"; fi

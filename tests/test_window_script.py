@@ -94,7 +94,7 @@ def test_stages_chain_resume_and_report(repo: Path) -> None:
         f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage2/checkpoints/last.ckpt",
         "-m trailtr_pl.prepare dataset=sim_organic_short",  # built: a second call names the cache
         "-m trailtr_pl.prepare dataset=sim_organic_short",
-        # the chain's final model: the mean of stages 2 and 3, reported with stage 3 beside it
+        # the mean of stages 2 and 3, reported with stage 3 beside it
         f"-m trailtr_pl.average_checkpoints {root}/stage2/checkpoints/last.ckpt "
         f"{root}/stage3/checkpoints/last.ckpt --out {root}/mean_stage2_3.ckpt",
         f"-m trailtr_pl.real_report ckpt={root}/mean_stage2_3.ckpt reference_ckpt={root}/stage3/checkpoints/last.ckpt "
@@ -109,7 +109,7 @@ def test_stages_chain_resume_and_report(repo: Path) -> None:
         f"-m trailtr_pl.real_report ckpt={root}/mean_stage2_3.ckpt reference_ckpt={root}/stage3/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",  # not the newer fff... one
     ]
-    assert f"the chain's final model (mean of stages 2 and 3): {root}/mean_stage2_3.ckpt" in stdout
+    assert f"the mean of stages 2 and 3: {root}/mean_stage2_3.ckpt" in stdout
 
 
 def test_dataset_argument_and_last_stage(repo: Path) -> None:
