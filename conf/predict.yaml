@@ -12,6 +12,7 @@ ckpt: null                 # a trailtr_pl.train checkpoint; null: build cfg.mode
 inference: {}
 out: ???                   # map folder (lanes.geojson, tiles.json, map.png, summary.json)
 update: null               # an earlier map folder of the same area: only changed tiles are re-inferred
+                           # (other stitch settings, same ckpt: every block re-stitched, no tile re-inferred)
 split: test                # which split of the dataset preset holds the trails
 region: null               # "k/n": build region k of n (block columns)
 merge: null                # list of region folders to merge into `out` (no inference)

@@ -142,3 +142,34 @@ def test_trail_support_filter_drops_an_undriven_line_from_the_map(tmp_path: Path
     assert map_metrics(lanes, road)["recall"] > 0.9
     with pytest.raises(ValueError, match="block_segments"):
         build("no_segments", filtered)
+
+
+def test_update_with_other_stitch_settings_restitches_every_block_from_stored_predictions(tmp_path: Path) -> None:
+    import dataclasses
+
+    from trailtr_pl.mapping.stitch import StitchSettings
+
+    road = _road()
+    crossing = Lane("crossing", "lane", np.array([[250.0, -20.0], [250.0, 25.0]]))  # drawn, never driven
+    segments, index = _trails(road)
+    hashes = plan_hashes(segments, index, SETTINGS.tiling)
+    filtered = dataclasses.replace(SETTINGS, stitch=StitchSettings(min_support_fraction=0.5))
+    trail_segments = {"block_segments": lambda block: (segments.start, segments.end)}
+    build_map(hashes=hashes, predictor=_perfect_predictor(road + [crossing]), settings=SETTINGS,
+              out_dir=tmp_path / "plain", model_id="perfect", progress=False)
+    fresh = build_map(hashes=hashes, predictor=_perfect_predictor(road + [crossing]), settings=filtered,
+                      out_dir=tmp_path / "fresh", model_id="perfect", progress=False, **trail_segments)
+
+    def no_inference(tiles):
+        raise AssertionError(f"{len(tiles)} tiles inferred again; only the stitching changed")
+
+    updated = build_map(hashes=hashes, predictor=no_inference, settings=filtered, out_dir=tmp_path / "updated",
+                        model_id="perfect", previous=tmp_path / "plain", progress=False, **trail_segments)
+    assert updated["tiles_inferred"] == 0 and updated["blocks_restitched"] == updated["blocks"] == fresh["blocks"]
+    assert (tmp_path / "updated" / "lanes.geojson").read_text() == (tmp_path / "fresh" / "lanes.geojson").read_text()
+    assert (tmp_path / "updated" / "lanes.geojson").read_text() != (tmp_path / "plain" / "lanes.geojson").read_text()
+    # Another model is another fingerprint beyond the stitching: nothing of the previous map is reused.
+    other = build_map(hashes=hashes, predictor=_perfect_predictor(road), settings=filtered,
+                      out_dir=tmp_path / "other", model_id="another", previous=tmp_path / "plain", progress=False,
+                      **trail_segments)
+    assert other["tiles_inferred"] == other["tiles"]

@@ -16,7 +16,10 @@ predictions.
 Updates (``previous``): tiles whose content hash (trail segments reaching the tile) matches the previous
 map reuse its stored predictions; the others are inferred. Only blocks that one of the changed tiles
 overlaps are stitched again; every other block's pieces are copied, so their lanes come out bit for bit
-as before unless they share a graph node with a re-stitched block.
+as before unless they share a graph node with a re-stitched block. A previous map of the same model,
+grid and tiling but other stitch settings (score threshold, trail-support filter, fusion tolerances)
+keeps its predictions and has every block stitched again: trying a map setting costs a stitch, not an
+inference.
 
 Regions (``region=(k, n)``): the process owns the k-th range of block columns, infers its tiles plus the
 halo tiles of neighbouring blocks that overlap its blocks, and stitches its blocks; ``merge_regions``
@@ -99,6 +102,13 @@ class MapSettings:
                 "stitch": asdict(self.stitch), "num_points": self.num_points}
 
 
+def _inference_fingerprint(fingerprint: Any) -> Any:
+    """The part of a map fingerprint that its stored tile predictions depend on: all but the stitching."""
+    if not isinstance(fingerprint, dict):
+        return fingerprint
+    return {key: value for key, value in fingerprint.items() if key != "stitch"}
+
+
 def plan_hashes(segments: Segments, index: Any, tiling: MapTiling) -> dict[str, str]:
     """Content hash of every lattice tile that holds a moving trail segment end."""
     keys = lattice_keys(np.vstack([segments.start, segments.end]), tiling)
@@ -135,9 +145,15 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
     by_block = tiles_by_block(hashes, tiling)
     own = region_blocks(list(by_block), *region) if region[1] > 1 else list(by_block)
     old = read_tiles_json(Path(previous)) if previous is not None else None
+    restitch_all = False
     if old is not None and old.get("settings") != fingerprint:
-        print(f"[map] {previous}: other settings or model; rebuilding everything")
-        old = None
+        if _inference_fingerprint(old.get("settings")) == _inference_fingerprint(fingerprint):
+            print(f"[map] {previous}: other stitch settings, same model, grid and tiling; reusing its tile "
+                  f"predictions and stitching every block again")
+            restitch_all = True
+        else:
+            print(f"[map] {previous}: other settings or model; rebuilding everything")
+            old = None
     old_hashes: dict[str, str] = old["tiles"] if old else {}
     needed = sorted({k for b in own for k in block_inputs(b, by_block, tiling)} | {k for b in own for k in by_block[b]})
     changed = {k for k in needed if old_hashes.get(k) != hashes[k]}
@@ -148,7 +164,7 @@ def build_map(*, hashes: dict[str, str], predictor: Predictor, settings: MapSett
         previous = Path(previous) if old is not None else None
         infer_s, inferred = _inference_pass(needed, changed, by_block, predictor, settings, previous, staging,
                                             progress)
-        dirty = [b for b in own if b not in old_blocks
+        dirty = [b for b in own if restitch_all or b not in old_blocks
                  or any(k in changed for k in block_inputs(b, by_block, tiling))
                  or any(tiling.tile_touches_block(tiling.tile(k), b) for k in removed)]
         stitch_started = time.perf_counter()
