@@ -120,3 +120,25 @@ def test_two_processes_give_the_one_process_map(tmp_path: Path) -> None:
         assert a.successors == b.successors and np.allclose(a.points, b.points, atol=1e-6)
     assert (tmp_path / "two" / "map.png").stat().st_size > 0
     assert not list(tmp_path.glob(".two.*"))  # the per-process work folder is gone
+
+
+def test_predict_update_with_another_score_threshold_restitches_without_inference(tmp_path: Path) -> None:
+    from trailtr_pl import predict
+
+    data = _dataset(tmp_path / "road")
+
+    def run(out: str, *extra: str) -> dict:
+        cfg = _compose("predict", ["model=rule_based", "dataset=folder", f"dataset.path={data}",
+                                   f"out={tmp_path / out}", "progress=false", f"paths.log_dir={tmp_path / 'logs'}",
+                                   "logger=none", *extra])
+        [summary] = predict.run(cfg)
+        return summary
+
+    first = run("a", "score_threshold=0.1")
+    # The rule-based lines of this clean road all score 1: above that threshold nothing is mapped.
+    fresh = run("b", "score_threshold=1.5")
+    updated = run("c", "score_threshold=1.5", f"update={tmp_path / 'a'}")
+    assert first["tiles_inferred"] == first["tiles"] > 0 and updated["tiles_inferred"] == 0
+    assert updated["blocks_restitched"] == updated["blocks"]
+    assert (tmp_path / "c" / "lanes.geojson").read_text() == (tmp_path / "b" / "lanes.geojson").read_text()
+    assert fresh["lanes"] == 0 < first["lanes"]
