@@ -37,6 +37,10 @@ map:                       # predict's settings (conf/predict.yaml), the same fo
   stride_fraction: 0.5
   score_threshold: 0.1     # predict's defaults, chosen on the validation town (README, "Whole-area maps")
   min_support_fraction: 0.7   # predict's trail-support filter of lane pieces (null: off)
+  # More score thresholds to score every map at, each stitched again from the same stored tile predictions
+  # (no tile is inferred twice): a table of how far map F1 moves with the threshold, e.g. [0.15,0.2,0.3].
+  # For reading the figures, not for choosing: the defaults were chosen on a simulated validation town.
+  other_score_thresholds: []
   block_m: 240.0
   batch_size: 8
   trail_chunk_rows: 200000

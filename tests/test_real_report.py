@@ -243,3 +243,27 @@ def test_the_command_names_a_missing_folder_in_one_error_line(tmp_path):
     assert "Traceback" not in result.stderr
     [line] = [text for text in result.stderr.splitlines() if text.startswith("error:")]
     assert "datasets[1]" in line and str(missing) in line
+
+
+def test_other_score_thresholds_restitch_the_stored_predictions(compose_cfg, checkpoint, tmp_path):  # noqa: F811
+    """Each extra threshold re-stitches every map without inferring a tile; its column at the default
+    threshold is the summary table's map score, and a threshold above every score maps nothing."""
+    single = _dataset(tmp_path / "b")
+    cfg = compose_cfg([f"ckpt={checkpoint}", f"datasets=[{single}]", "ceilings=false", "bootstrap.draws=0",
+                       "map.other_score_thresholds=[0.5,2.0,0.1]", *QUIET, *SMALL_TILE], config_name="real_report")
+    record = real_report(cfg)
+    by_key = {(r["model"], r["score_threshold"]): r for r in record["thresholds"]}
+    assert sorted(by_key) == [(model, t) for model in ("checkpoint", "rule-based") for t in (0.1, 0.5, 2.0)]
+    for row in record["rows"]:
+        assert by_key[(row["model"], 0.1)]["map_f1"] == row["map_f1"]
+        assert by_key[(row["model"], 2.0)]["map_pred_km"] == 0.0 and by_key[(row["model"], 2.0)]["map_f1"] == 0.0
+    maps = Path(cfg.paths.output_dir) / "maps" / "b"
+    for model in ("checkpoint", "rule-based"):
+        summary = json.loads((maps / f"{model}_threshold_0.5" / "road" / "summary.json").read_text())
+        assert summary["tiles_inferred"] == 0 and summary["blocks_restitched"] == summary["blocks"] > 0
+    markdown = (Path(cfg.paths.output_dir) / "real_report.md").read_text()
+    assert "| dataset | model | threshold 0.1 | threshold 0.5 | threshold 2 |" in markdown
+
+    cfg = compose_cfg([f"datasets=[{single}]", "map.other_score_thresholds=[-1]", *QUIET], config_name="real_report")
+    with pytest.raises(ConfigError, match=r"map.other_score_thresholds=\[-1\]: expected a list of numbers >= 0"):
+        real_report(cfg)

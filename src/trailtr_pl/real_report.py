@@ -256,6 +256,55 @@ def unmapped_lines(rows: Sequence[Mapping[str, Any]], unmapped_m: float) -> list
     return lines
 
 
+def threshold_row(dataset: str, model: str, threshold: float, pooled: Mapping[str, float] | None) -> dict[str, Any]:
+    """The pooled map scores of one model on one dataset at one score threshold (None: no map score)."""
+    row: dict[str, Any] = {"dataset": dataset, "model": model, "score_threshold": threshold}
+    for key in ("precision", "recall", "f1", "topo_f1", "pred_km"):
+        row[f"map_{key}"] = None if pooled is None else _finite(pooled[key])
+    return row
+
+
+def threshold_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """Markdown: one row per dataset and model, one column per score threshold, "F1 (P / R)" in each cell."""
+    thresholds = sorted({row["score_threshold"] for row in rows})
+    cells: dict[tuple[str, str], dict[float, str]] = {}
+    for row in rows:
+        cell = ("–" if row["map_f1"] is None
+                else f"{row['map_f1']:.3f} ({row['map_precision']:.3f} / {row['map_recall']:.3f})")
+        cells.setdefault((row["dataset"], row["model"]), {})[row["score_threshold"]] = cell
+    lines = ["| dataset | model | " + " | ".join(f"threshold {t:g}" for t in thresholds) + " |",
+             "|---|---|" + "---|" * len(thresholds)]
+    for (dataset, model), by_threshold in cells.items():
+        lines.append(f"| {dataset} | {model} | " + " | ".join(by_threshold.get(t, "–") for t in thresholds) + " |")
+    return "\n".join(lines)
+
+
+def restitched_map_scores(mapper: Any, folders: Sequence[Path], maps_root: Path, *, threshold: float, metric: Any,
+                          trail_chunk_rows: int, supported_only: bool,
+                          min_support_fraction: float) -> dict[str, float] | None:
+    """Pooled map scores of the recordings ``folders`` at another score ``threshold``: each map under
+    ``maps_root`` is stitched again from its stored tile predictions into a sibling folder
+    ``<maps_root>_threshold_<threshold>`` (``pipeline.build_map`` with the map as the previous one: the
+    stitch settings differ, the model and tiling do not, so no tile is inferred). None: no map scored."""
+    from trailtr_pl.errors import DatasetConfigError
+    from trailtr_pl.mapping.build import build_maps, output_plan
+    from trailtr_pl.mapping.map_score import score_map
+
+    stitch = replace(mapper.settings.stitch, score_threshold=threshold)
+    restitcher = replace(mapper, settings=replace(mapper.settings, stitch=stitch))
+    out = maps_root.with_name(f"{maps_root.name}_threshold_{threshold:g}")
+    plan = output_plan(list(folders), out=out, update=maps_root, subfolders=True)
+    build_maps(restitcher, plan, trail_chunk_rows=trail_chunk_rows)
+    scores = []
+    for folder, target, _ in plan:
+        try:
+            scores.append(score_map(target, folder, settings=metric, supported_only=supported_only,
+                                    min_support_fraction=min_support_fraction))
+        except DatasetConfigError:  # no (driven) GT lanes: the default map's warning already said so
+            continue
+    return pool_map_scores(scores) if scores else None
+
+
 def report_markdown(record: Mapping[str, Any]) -> str:
     """The whole report: summary table, differences, per-recording table and what was run."""
     parts = [f"# Real-data report ({record['split']} split)", "", summary_table(record["rows"])]
@@ -265,6 +314,10 @@ def report_markdown(record: Mapping[str, Any]) -> str:
         parts += ["", *intervals]
     if unmapped := unmapped_lines(record["rows"], float(record["metric"]["unmapped_m"])):
         parts += ["", *unmapped]
+    if record.get("thresholds"):
+        parts += ["", "Map F1 (precision / recall) at other score thresholds, each map stitched again from the same "
+                      "stored tile predictions (`map.other_score_thresholds`); the default's column is the table's:",
+                  "", threshold_table(record["thresholds"])]
     if coverage := coverage_table(record["rows"]):
         parts += ["", "Recall by trail coverage: GT lines by the share of their length inside the trail mask, and the "
                       "share of them with a predicted line (any score) within 0.5 m / 1.5 m Chamfer distance:", "",
@@ -336,6 +389,12 @@ def _check_settings(cfg: Any) -> tuple[str, list[str]]:
     number(cfg, "baseline.grid_sigma", minimum=0.0, allow_none=True)
     number(cfg, "map.stride_fraction", minimum=0.0, strict=True)
     number(cfg, "map.score_threshold", minimum=0.0)
+    others = cfg.map.get("other_score_thresholds")
+    others = OmegaConf.to_container(others, resolve=True) if OmegaConf.is_config(others) else others
+    if others is not None and (not isinstance(others, list) or not all(
+            isinstance(t, (int, float)) and not isinstance(t, bool) and t >= 0 for t in others)):
+        raise ConfigError(f"map.other_score_thresholds={others!r}: expected a list of numbers >= 0, e.g. "
+                          f"'map.other_score_thresholds=[0.15,0.2]' (or [] for none)")
     fraction(cfg, "map.min_support_fraction", allow_none=True)
     number(cfg, "map.block_m", minimum=0.0, strict=True)
     integer(cfg, "map.batch_size", minimum=1)
@@ -431,6 +490,7 @@ def real_report(cfg: Any) -> dict[str, Any]:
     """Entry point: every dataset of ``datasets`` prepared first (a missing one fails before any work),
     then tile AP and per-recording maps of every model, printed and written as the report."""
     import torch
+    from omegaconf import OmegaConf
 
     from trailtr_pl.checkpoint import inference_overrides
     from trailtr_pl.config import CONF_DIR
@@ -475,7 +535,9 @@ def real_report(cfg: Any) -> dict[str, Any]:
                           else "cpu")
     metric = metric_settings(cfg.metric)
     ceiling_grid, ridge = ceiling_settings(cfg, models)
-    rows, recording_rows, map_errors, bootstrap_rows = [], [], [], []
+    rows, recording_rows, map_errors, bootstrap_rows, threshold_rows = [], [], [], [], []
+    other_thresholds = [float(t) for t in cfg.map.get("other_score_thresholds") or []
+                        if float(t) != float(cfg.map.score_threshold)]
     draws = int(cfg.bootstrap.draws)
     for entry in entries:
         dataset_folders = folders[entry.name]
@@ -512,6 +574,12 @@ def real_report(cfg: Any) -> dict[str, Any]:
                     print(f"[real_report] warning: no map score for {entry.name}/{name}: {error}")
             decisions[model.label] = tiles.decisions
             pooled = pool_map_scores(list(map_scores.values())) if map_scores else None
+            threshold_rows.append(threshold_row(entry.name, model.label, float(cfg.map.score_threshold), pooled))
+            for threshold in other_thresholds:
+                threshold_rows.append(threshold_row(entry.name, model.label, threshold, restitched_map_scores(
+                    mapper, list(recordings.values()), maps_root, threshold=threshold, metric=metric,
+                    trail_chunk_rows=int(cfg.map.trail_chunk_rows), supported_only=bool(cfg.metric.supported_only),
+                    min_support_fraction=float(cfg.metric.min_support_fraction))))
             rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings),
                                   coverage=coverage_recall(*tiles.gt_coverage)))
             for name in recordings:
@@ -549,9 +617,11 @@ def real_report(cfg: Any) -> dict[str, Any]:
               "baseline_grid_sigma": next((m.grid.sigma for m in models if m.label == BASELINE), None),
               "datasets": [{"name": e.name, "source": e.source, "recordings": [str(f) for f in folders[e.name]]}
                            for e in entries],
-              "map": {key: cfg.map[key] for key in cfg.map}, "metric": {key: cfg.metric[key] for key in cfg.metric},
+              "map": OmegaConf.to_container(cfg.map, resolve=True),
+              "metric": {key: cfg.metric[key] for key in cfg.metric},
               "ceiling": ({"grid_sigma": ceiling_grid.sigma, "ridge": asdict(ridge)} if cfg.ceilings else None),
               "rows": rows, "recordings": recording_rows, "map_errors": map_errors,
+              "thresholds": threshold_rows if other_thresholds else None,
               "bootstrap": ({"draws": draws, "level": float(cfg.bootstrap.level), "block_m": float(cfg.bootstrap.block_m),
                              "seed": int(cfg.bootstrap.seed), "rows": bootstrap_rows} if bootstrap_rows else None),
               "wall_seconds": round(time.perf_counter() - began, 1)}
