@@ -20,6 +20,9 @@ dataset folder) and every model it measures what the other entry points measure,
 - with ``bootstrap.draws`` > 0, a paired bootstrap of checkpoint minus baseline (and minus the reference)
   (``metrics.bootstrap``): the tiles redrawn for AP, square blocks of every recording's map for map F1,
   both models scored on each draw; an interval for each difference and how often the checkpoint is ahead.
+- with ``map.other_score_thresholds``, every map stitched again at each of those thresholds from its
+  stored tile predictions (no tile inferred twice) and a table of pooled map F1 by threshold: how far a
+  map figure moves with the one setting that trades its precision for recall.
 - with ``ceilings``, two reference rows (``metrics.ceiling``): the GT lines cut to the trail mask, and also
   snapped onto the trail ridge as the checkpoint snaps, each at score 1; what a model that draws exactly
   what the trails show would score on the same tiles.
