@@ -115,18 +115,25 @@ def test_update_touching_one_spot_leaves_far_lanes_byte_identical(tmp_path: Path
     assert old_text != new_text
 
 
-def test_trail_support_filter_drops_an_undriven_line_from_the_map(tmp_path: Path) -> None:
+def _road_with_undriven_crossing():
+    """The road, a crossing line the predictor draws but no trail drives, the road's trail segments, the
+    tile hashes, and SETTINGS with the trail-support filter on."""
     import dataclasses
-
-    import pytest
 
     from trailtr_pl.mapping.stitch import StitchSettings
 
     road = _road()
-    crossing = Lane("crossing", "lane", np.array([[250.0, -20.0], [250.0, 25.0]]))  # drawn, never driven
+    crossing = Lane("crossing", "lane", np.array([[250.0, -20.0], [250.0, 25.0]]))
     segments, index = _trails(road)
     hashes = plan_hashes(segments, index, SETTINGS.tiling)
     filtered = dataclasses.replace(SETTINGS, stitch=StitchSettings(min_support_fraction=0.5))
+    return road, crossing, segments, hashes, filtered
+
+
+def test_trail_support_filter_drops_an_undriven_line_from_the_map(tmp_path: Path) -> None:
+    import pytest
+
+    road, crossing, segments, hashes, filtered = _road_with_undriven_crossing()
 
     def build(name: str, settings: MapSettings, **kwargs) -> list[Lane]:
         build_map(hashes=hashes, predictor=_perfect_predictor(road + [crossing]), settings=settings,
@@ -145,15 +152,7 @@ def test_trail_support_filter_drops_an_undriven_line_from_the_map(tmp_path: Path
 
 
 def test_update_with_other_stitch_settings_restitches_every_block_from_stored_predictions(tmp_path: Path) -> None:
-    import dataclasses
-
-    from trailtr_pl.mapping.stitch import StitchSettings
-
-    road = _road()
-    crossing = Lane("crossing", "lane", np.array([[250.0, -20.0], [250.0, 25.0]]))  # drawn, never driven
-    segments, index = _trails(road)
-    hashes = plan_hashes(segments, index, SETTINGS.tiling)
-    filtered = dataclasses.replace(SETTINGS, stitch=StitchSettings(min_support_fraction=0.5))
+    road, crossing, segments, hashes, filtered = _road_with_undriven_crossing()
     trail_segments = {"block_segments": lambda block: (segments.start, segments.end)}
     build_map(hashes=hashes, predictor=_perfect_predictor(road + [crossing]), settings=SETTINGS,
               out_dir=tmp_path / "plain", model_id="perfect", progress=False)
