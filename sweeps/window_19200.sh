@@ -13,6 +13,11 @@
 # <stage folders>/mean_stage2_3.ckpt and reports it with stage 3 beside it (`reference_ckpt`): the rule of
 # docs/sim_to_real.md, "Averaging the last two stages' weights" (it lifted AV2's map F1 on the scene towns
 # and lowered both maps on the plain towns' third seed).
+# WINDOW_STAGES=soup runs the three stages, then two fourth stages from stage 3 (data seed S+2): `stage4` on
+# the chain's own towns and `stage4_<OTHER>` on another training set (WINDOW_SOUP_DATASET; default
+# sim_organic_plus_wide_scenes, or sim_organic_plus_wide for a chain on the scene towns), and reports the
+# element-wise mean of the two (<stage folders>/soup_stage4.ckpt) with stage 3 beside it: the rule of
+# docs/sim_to_real.md, "Two fourth stages on two training sets, averaged".
 # WINDOW_EXPERIMENT=NAME trains another experiment on the same schedule (default quickstart_window), e.g.
 # quickstart_coverage; its stage folders are outputs/window_19200/NAME_[DATASET_]s<SEED>/.
 # Resumable: a stage with metrics.json (train writes it at the end of a finished run) is skipped; a stage
@@ -25,8 +30,8 @@ seed="${1:-1}"
 dataset="${2:-}"
 last_stage="${WINDOW_STAGES:-3}"
 experiment="${WINDOW_EXPERIMENT:-quickstart_window}"
-if [[ ! "${last_stage}" =~ ^[123]$ ]]; then
-  echo "[window_19200] WINDOW_STAGES must be 1, 2 or 3, got '${last_stage}'" >&2
+if [[ ! "${last_stage}" =~ ^([123]|soup)$ ]]; then
+  echo "[window_19200] WINDOW_STAGES must be 1, 2, 3 or soup, got '${last_stage}'" >&2
   exit 2
 fi
 if [[ ! -f "conf/experiment/${experiment}.yaml" ]]; then
@@ -41,12 +46,24 @@ if [[ -n "${dataset}" ]]; then
   tag="${tag}${dataset}_"
 fi
 root="outputs/window_19200/${tag}s${seed}"
+soup=""
+if [[ "${last_stage}" == soup ]]; then
+  last_stage=3
+  soup="${WINDOW_SOUP_DATASET:-}"
+  if [[ -z "${soup}" && "${dataset}" == sim_organic_plus_wide_scenes ]]; then soup=sim_organic_plus_wide; fi
+  if [[ -z "${soup}" ]]; then soup=sim_organic_plus_wide_scenes; fi
+  if [[ ! -f "conf/dataset/${soup}.yaml" ]]; then
+    echo "[window_19200] WINDOW_SOUP_DATASET: no conf/dataset/${soup}.yaml" >&2
+    exit 2
+  fi
+fi
 # WINDOW_STAGE_OVERRIDES replaces the stage length, e.g. for a smoke run of the chain.
 steps="${WINDOW_STAGE_OVERRIDES:-trainer.max_epochs=32 trainer.check_val_every_n_epoch=16}"
 
-run_stage() {  # stage folder, previous stage folder ("" for the first stage), data seed
+run_stage() {  # stage folder, previous stage folder ("" for the first stage), data seed[, dataset preset]
   local folder="$1" previous="$2" data_seed="$3"
-  local -a start=() rate=()
+  local -a start=() rate=() towns=("${data[@]}")
+  if [[ -n "${4:-}" ]]; then towns=(dataset="$4"); fi
   if [[ -f "${folder}/metrics.json" ]]; then
     echo "[window_19200] ${folder}: finished earlier, skipped"
     return
@@ -60,13 +77,17 @@ run_stage() {  # stage folder, previous stage folder ("" for the first stage), d
     start=(ckpt_path=last)  # the stage's own weights and schedule; init_weights may not come with it
   fi
   # shellcheck disable=SC2086  # ${steps} is a list of overrides
-  python -m trailtr_pl.train experiment="${experiment}" "${data[@]}" ${steps} seed="${data_seed}" \
+  python -m trailtr_pl.train experiment="${experiment}" "${towns[@]}" ${steps} seed="${data_seed}" \
     hydra.run.dir="${folder}" "${rate[@]}" "${start[@]}"
 }
 
 run_stage "${root}/stage1" "" "${seed}"
 if (( last_stage >= 2 )); then run_stage "${root}/stage2" "${root}/stage1" "${seed}"; fi
 if (( last_stage >= 3 )); then run_stage "${root}/stage3" "${root}/stage2" "$((seed + 1))"; fi
+if [[ -n "${soup}" ]]; then
+  run_stage "${root}/stage4" "${root}/stage3" "$((seed + 2))"
+  run_stage "${root}/stage4_${soup}" "${root}/stage3" "$((seed + 2))" "${soup}"
+fi
 # The short-recording validation town's cache folder as prepare names it for the preset's own settings
 # (not the newest sim_organic_short-val-* folder: a run with other window lengths leaves its own). A
 # first build prints "built in"; the second pass, a cache hit, names the folder.
@@ -81,11 +102,20 @@ if [[ -z "${short_val}" ]]; then
 fi
 report=(ckpt="${root}/stage${last_stage}/checkpoints/last.ckpt")
 mean="${root}/mean_stage2_3.ckpt"
-if (( last_stage == 3 )); then
+if [[ -n "${soup}" ]]; then
+  mean="${root}/soup_stage4.ckpt"
+  python -m trailtr_pl.average_checkpoints "${root}/stage4/checkpoints/last.ckpt" \
+    "${root}/stage4_${soup}/checkpoints/last.ckpt" --out "${mean}"
+  report=(ckpt="${mean}" reference_ckpt="${root}/stage3/checkpoints/last.ckpt")
+elif (( last_stage == 3 )); then
   python -m trailtr_pl.average_checkpoints "${root}/stage2/checkpoints/last.ckpt" \
     "${root}/stage3/checkpoints/last.ckpt" --out "${mean}"
   report=(ckpt="${mean}" reference_ckpt="${root}/stage3/checkpoints/last.ckpt")
 fi
 python -m trailtr_pl.real_report "${report[@]}" "datasets=[av2,commonroad,${short_val}]"
 echo "checkpoints in ${root}/stage1..${last_stage}/checkpoints"
-if (( last_stage == 3 )); then echo "the mean of stages 2 and 3: ${mean}"; fi
+if [[ -n "${soup}" ]]; then
+  echo "fourth stages in ${root}/stage4 and ${root}/stage4_${soup}; their mean: ${mean}"
+elif (( last_stage == 3 )); then
+  echo "the mean of stages 2 and 3: ${mean}"
+fi

@@ -40,19 +40,21 @@ pytestmark = pytest.mark.skipif(shutil.which("bash") is None, reason="the script
 
 def _run(
     repo: Path, *args: str, stop_in: str | None = None, stages: str | None = None, experiment: str | None = None,
-    with_stdout: bool = False,
+    with_stdout: bool = False, soup_dataset: str | None = None,
 ) -> tuple[int, list[str], str]:
     """Run the script with ``args`` (default: seed 0); return its exit code, the python calls and stderr
     (stdout instead with ``with_stdout``)."""
     calls = repo / "calls.txt"
     calls.unlink(missing_ok=True)
     env = {**os.environ, "PATH": f"{repo / 'bin'}{os.pathsep}{os.environ['PATH']}", "CALLS": str(calls)}
-    for name in ("WINDOW_STAGE_OVERRIDES", "WINDOW_STAGES", "WINDOW_EXPERIMENT"):
+    for name in ("WINDOW_STAGE_OVERRIDES", "WINDOW_STAGES", "WINDOW_EXPERIMENT", "WINDOW_SOUP_DATASET"):
         env.pop(name, None)
     if experiment is not None:
         env["WINDOW_EXPERIMENT"] = experiment
     if stop_in:
         env["STOP_IN"] = stop_in
+    if soup_dataset is not None:
+        env["WINDOW_SOUP_DATASET"] = soup_dataset
     if stages is not None:
         env["WINDOW_STAGES"] = stages
     command = ["bash", str(repo / "sweeps" / SCRIPT.name), *(args or ("0",))]
@@ -71,6 +73,9 @@ def repo(tmp_path: Path) -> Path:
     (tmp_path / "conf" / "experiment").mkdir(parents=True)  # the script checks that the experiment exists
     for name in ("quickstart_window", "quickstart_coverage"):
         (tmp_path / "conf" / "experiment" / f"{name}.yaml").write_text("# @package _global_\n")
+    (tmp_path / "conf" / "dataset").mkdir()  # and that the soup's other training set exists
+    for name in ("sim_organic_plus_wide", "sim_organic_plus_wide_scenes"):
+        (tmp_path / "conf" / "dataset" / f"{name}.yaml").write_text("name: x\n")
     return tmp_path
 
 
@@ -136,6 +141,40 @@ def test_dataset_argument_and_last_stage(repo: Path) -> None:
         f"-m trailtr_pl.real_report ckpt={root}/stage2/checkpoints/last.ckpt "
         "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
     ]
+
+
+def test_soup_trains_two_fourth_stages_and_reports_their_mean(repo: Path) -> None:
+    root = "outputs/window_19200/s2"
+    length = "trainer.max_epochs=32 trainer.check_val_every_n_epoch=16"
+    fourth = f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage3/checkpoints/last.ckpt"
+    assert _run(repo, "2", stages="3")[0] == 0  # the chain, finished in an earlier sitting
+    code, calls, stdout = _run(repo, "2", stages="soup", with_stdout=True)
+    assert code == 0
+    assert calls == [
+        f"-m trailtr_pl.train experiment=quickstart_window {length} seed=4 hydra.run.dir={root}/stage4 {fourth}",
+        f"-m trailtr_pl.train experiment=quickstart_window dataset=sim_organic_plus_wide_scenes {length} seed=4 "
+        f"hydra.run.dir={root}/stage4_sim_organic_plus_wide_scenes {fourth}",
+        "-m trailtr_pl.prepare dataset=sim_organic_short",
+        f"-m trailtr_pl.average_checkpoints {root}/stage4/checkpoints/last.ckpt "
+        f"{root}/stage4_sim_organic_plus_wide_scenes/checkpoints/last.ckpt --out {root}/soup_stage4.ckpt",
+        f"-m trailtr_pl.real_report ckpt={root}/soup_stage4.ckpt reference_ckpt={root}/stage3/checkpoints/last.ckpt "
+        "datasets=[av2,commonroad,outputs/cache/sim_organic_short-val-0123456789]",
+    ]
+    assert f"their mean: {root}/soup_stage4.ckpt" in stdout
+
+    # A chain on the scene towns takes the plain towns as its other training set.
+    root = "outputs/window_19200/sim_organic_plus_wide_scenes_s2"
+    code, calls, _ = _run(repo, "2", "sim_organic_plus_wide_scenes", stages="soup")
+    assert code == 0
+    assert f"-m trailtr_pl.train experiment=quickstart_window dataset=sim_organic_plus_wide {length} seed=4 " \
+        f"hydra.run.dir={root}/stage4_sim_organic_plus_wide " \
+        f"module.lr=5.0e-4 module.warmup_steps=50 init_weights={root}/stage3/checkpoints/last.ckpt" in calls
+
+
+def test_soup_refuses_an_other_training_set_that_does_not_exist(repo: Path) -> None:
+    code, calls, stderr = _run(repo, stages="soup", soup_dataset="sim_nowhere")
+    assert code == 2 and calls == []
+    assert "conf/dataset/sim_nowhere.yaml" in stderr
 
 
 @pytest.mark.parametrize("stages", ["0", "4", "two"])
