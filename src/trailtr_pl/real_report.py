@@ -282,30 +282,36 @@ def threshold_table(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def restitched_map_scores(mapper: Any, folders: Sequence[Path], maps_root: Path, *, threshold: float, metric: Any,
-                          trail_chunk_rows: int, supported_only: bool,
-                          min_support_fraction: float) -> dict[str, float] | None:
-    """Pooled map scores of the recordings ``folders`` at another score ``threshold``: each map under
-    ``maps_root`` is stitched again from its stored tile predictions into a sibling folder
+def restitched_map_scores(mapper: Any, folders: Sequence[Path], maps_root: Path, *, thresholds: Sequence[float],
+                          metric: Any, trail_chunk_rows: int, supported_only: bool,
+                          min_support_fraction: float) -> dict[float, dict[str, float] | None]:
+    """Pooled map scores of the recordings ``folders`` at each of the other score ``thresholds``: each map
+    under ``maps_root`` is stitched again from its stored tile predictions into a sibling folder
     ``<maps_root>_threshold_<threshold>`` (``pipeline.build_map`` with the map as the previous one: the
-    stitch settings differ, the model and tiling do not, so no tile is inferred). None: no map scored."""
+    stitch settings differ, the model and tiling do not, so no tile is inferred), every recording's
+    trails bucketed once for all thresholds. None for a threshold: no map scored."""
     from trailtr_pl.errors import DatasetConfigError
-    from trailtr_pl.mapping.build import build_maps, output_plan
+    from trailtr_pl.mapping.build import build_map_variants, output_plan
     from trailtr_pl.mapping.map_score import score_map
 
-    stitch = replace(mapper.settings.stitch, score_threshold=threshold)
-    restitcher = replace(mapper, settings=replace(mapper.settings, stitch=stitch))
-    out = maps_root.with_name(f"{maps_root.name}_threshold_{threshold:g}")
-    plan = output_plan(list(folders), out=out, update=maps_root, subfolders=True)
-    build_maps(restitcher, plan, trail_chunk_rows=trail_chunk_rows)
-    scores = []
-    for folder, target, _ in plan:
-        try:
-            scores.append(score_map(target, folder, settings=metric, supported_only=supported_only,
-                                    min_support_fraction=min_support_fraction))
-        except DatasetConfigError:  # no (driven) GT lanes: the default map's warning already said so
-            continue
-    return pool_map_scores(scores) if scores else None
+    variants = []
+    for threshold in thresholds:
+        stitch = replace(mapper.settings.stitch, score_threshold=threshold)
+        restitcher = replace(mapper, settings=replace(mapper.settings, stitch=stitch))
+        out = maps_root.with_name(f"{maps_root.name}_threshold_{threshold:g}")
+        variants.append((restitcher, output_plan(list(folders), out=out, update=maps_root, subfolders=True)))
+    build_map_variants(variants, trail_chunk_rows=trail_chunk_rows)
+    pooled: dict[float, dict[str, float] | None] = {}
+    for threshold, (_, plan) in zip(thresholds, variants, strict=True):
+        scores = []
+        for folder, target, _ in plan:
+            try:
+                scores.append(score_map(target, folder, settings=metric, supported_only=supported_only,
+                                        min_support_fraction=min_support_fraction))
+            except DatasetConfigError:  # no (driven) GT lanes: the default map's warning already said so
+                continue
+        pooled[threshold] = pool_map_scores(scores) if scores else None
+    return pooled
 
 
 def report_markdown(record: Mapping[str, Any]) -> str:
@@ -578,11 +584,13 @@ def real_report(cfg: Any) -> dict[str, Any]:
             decisions[model.label] = tiles.decisions
             pooled = pool_map_scores(list(map_scores.values())) if map_scores else None
             threshold_rows.append(threshold_row(entry.name, model.label, float(cfg.map.score_threshold), pooled))
-            for threshold in other_thresholds:
-                threshold_rows.append(threshold_row(entry.name, model.label, threshold, restitched_map_scores(
-                    mapper, list(recordings.values()), maps_root, threshold=threshold, metric=metric,
+            if other_thresholds:
+                by_threshold = restitched_map_scores(
+                    mapper, list(recordings.values()), maps_root, thresholds=other_thresholds, metric=metric,
                     trail_chunk_rows=int(cfg.map.trail_chunk_rows), supported_only=bool(cfg.metric.supported_only),
-                    min_support_fraction=float(cfg.metric.min_support_fraction))))
+                    min_support_fraction=float(cfg.metric.min_support_fraction))
+                threshold_rows.extend(threshold_row(entry.name, model.label, threshold, by_threshold[threshold])
+                                      for threshold in other_thresholds)
             rows.append(score_row(entry.name, model.label, tiles.metrics, pooled, recordings=len(recordings),
                                   coverage=coverage_recall(*tiles.gt_coverage)))
             for name in recordings:

@@ -75,20 +75,40 @@ def build_maps(model: MapModel, plan: list[tuple[Path, Path, Path | None]], *, t
                region: tuple[int, int] = (0, 1)) -> list[dict[str, Any]]:
     """One map per (dataset folder, map folder, earlier map or None) of ``plan`` (``output_plan``), each
     from the folder's trails.parquet streamed in chunks of ``trail_chunk_rows``; returns their summaries."""
+    return build_map_variants([(model, plan)], trail_chunk_rows=trail_chunk_rows, region=region)[0]
+
+
+def build_map_variants(variants: list[tuple[MapModel, list[tuple[Path, Path, Path | None]]]], *,
+                       trail_chunk_rows: int, region: tuple[int, int] = (0, 1)) -> list[list[dict[str, Any]]]:
+    """``build_maps`` for several (model, plan) pairs over the same dataset folders in the same order,
+    e.g. one map re-stitched at several score thresholds: each folder's trails are bucketed once for all
+    of them, which needs one block size and one grid trail filter. Returns each variant's summaries."""
     from trailtr_pl.mapping.trail_blocks import bucket_segments
 
-    summaries = []
-    for folder, out, update in plan:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        # The bucketed segments can be as large as the trails; keep them on the output's disk.
-        with scratch_directory(out.parent, f".{out.name}.segments-") as scratch:
-            blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=model.settings.tiling.block_m,
-                                     min_speed_mps=model.grid.min_speed_mps,
-                                     trail_interval_s=model.grid.trail_interval_s,
-                                     rows_per_chunk=trail_chunk_rows, progress=model.progress)
-            summary = build_folder(model, blocks, out, update, region)
-        print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")
-        summaries.append(summary)
+    first = variants[0][0]
+    for model, plan in variants:
+        if [row[0] for row in plan] != [row[0] for row in variants[0][1]]:
+            raise ValueError("build_map_variants: every plan must list the same dataset folders in the same order")
+        bucketing = (model.settings.tiling.block_m, model.grid.min_speed_mps, model.grid.trail_interval_s)
+        if bucketing != (first.settings.tiling.block_m, first.grid.min_speed_mps, first.grid.trail_interval_s):
+            raise ValueError(f"build_map_variants: {model.model_id} buckets trails differently (block_m, "
+                             f"min_speed_mps, trail_interval_s = {bucketing}) from {first.model_id}")
+    summaries: list[list[dict[str, Any]]] = [[] for _ in variants]
+    for index, (folder, _, _) in enumerate(variants[0][1]):
+        outs = [plan[index][1] for _, plan in variants]
+        for out in outs:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        # The bucketed segments can be as large as the trails; keep them on the (first) output's disk.
+        with scratch_directory(outs[0].parent, f".{outs[0].name}.segments-") as scratch:
+            blocks = bucket_segments(Path(folder) / "trails.parquet", scratch, block_m=first.settings.tiling.block_m,
+                                     min_speed_mps=first.grid.min_speed_mps,
+                                     trail_interval_s=first.grid.trail_interval_s,
+                                     rows_per_chunk=trail_chunk_rows, progress=first.progress)
+            for (model, plan), done in zip(variants, summaries, strict=True):
+                _, out, update = plan[index]
+                summary = build_folder(model, blocks, out, update, region)
+                print(f"[predict] {out.name}: {json.dumps(summary)} -> {out}")
+                done.append(summary)
     return summaries
 
 
